@@ -1,0 +1,5 @@
+import sys
+
+from dispersion.cli import main
+
+sys.exit(main())
