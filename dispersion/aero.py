@@ -1,0 +1,818 @@
+"""Zero-lift drag: the Fleeman component build-up and user drag tables.
+
+Two drag models serve the integrator through one call, ``model.cd(mach, reynolds_per_m,
+powered)``:
+
+- :class:`FleemanDrag`, the semi-empirical build-up of Fleeman, *Tactical Missile Design*
+  (2nd ed., AIAA 2006, ch. 2) used by the seed thesis (section 2.3, appendix A.10): body skin
+  friction, base drag (powered or coasting), body wave drag, fin skin friction and fin wave drag,
+  in SI, with the friction written in Reynolds number and the wave terms blended smoothly through
+  the transonic region;
+- :class:`TableDrag`, a user's ``mach,cd`` table (power-off, optional power-on), e.g. exported
+  from OpenRocket or RASAero II, read by :func:`load_drag_table`.
+
+Every coefficient is referenced to ``S_ref = pi d^2 / 4``. Inputs are SI and radians; arrays
+broadcast and are never mutated.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from dispersion.errors import ConfigError
+
+GAMMA = 1.4
+"""Ratio of specific heats of air. [-]"""
+
+# U.S. Standard Atmosphere 1976, sea level, and the exact English-unit conversions.
+_P0_PA = 101325.0
+_RHO0_KG_M3 = 1.225
+_MU0_PA_S = 1.7894e-5
+_A0_M_S = 340.294
+FT_M = 0.3048
+"""One foot. [m]"""
+PSF_PA = 47.880259
+"""One pound-force per square foot. [Pa]"""
+
+FLEEMAN_K = PSF_PA * FT_M * _RHO0_KG_M3 * _A0_M_S / (0.5 * GAMMA * _P0_PA * _MU0_PA_S)
+"""Fleeman's friction group at sea level: ``M / (q l) = FLEEMAN_K / Re_l`` (q in lbf/ft^2,
+l in ft, Re_l = rho a M l / mu). About 4793.36 [ft/lbf].
+
+With ``q = 0.5 gamma p M^2`` and ``Re_l = rho a M l / mu``::
+
+    M / (q_psf l_ft) = (PSF_PA FT_M) M / (q_Pa l_m)
+                     = (PSF_PA FT_M) / (0.5 gamma p M l_m)
+                     = (PSF_PA FT_M) rho a / (0.5 gamma p mu) / Re_l
+
+evaluated with the 1976 standard sea-level p, rho, a, mu."""
+
+_BODY_FRICTION_COEF = 0.053 * FLEEMAN_K**0.2
+"""0.053 K^0.2 = 0.2887: Fleeman's body fit equals ``Cf S_wet / S_ref`` with the turbulent
+flat-plate law ``Cf = 0.074 Re^-0.2`` and ``S_wet / S_ref = 4 l / d`` (4 x 0.074 = 0.296)."""
+
+_FIN_FRICTION_COEF = 0.0133 * FLEEMAN_K**0.2
+"""0.0133 K^0.2 = 0.0724, i.e. the same turbulent flat-plate law 0.074 Re^-0.2."""
+
+REYNOLDS_MIN = 1.0e3
+"""Floor on the length Reynolds number in the friction terms. [-]
+
+Only a guard: the friction coefficient grows like Re^-0.2 without bound as the speed goes to
+zero (rocket at rest on the rail), and ``0 * inf`` would make the drag force NaN. The floor
+acts below about 0.01 m/s at sea level, where the drag force is nil anyway."""
+
+_BLEND_LOW = 0.8
+_BLEND_HIGH = 1.2
+
+
+# ---------------------------------------------------------------------------------------------
+# Geometry
+
+
+@dataclass(frozen=True)
+class FleemanGeometry:
+    """The external shape the Fleeman build-up needs. SI lengths [m], angles [rad].
+
+    Parameters
+    ----------
+    diameter_m : float
+        Body diameter; the reference area is ``pi d^2 / 4``. [m]
+    length_m : float
+        Body length, nose tip to base. [m]
+    nose_length_m : float
+        Nose cone length. [m]
+    nozzle_exit_diameter_m : float
+        Nozzle exit diameter (powered base drag). [m]
+    fin_count : int
+        Number of fin panels; ``fin_count / 2`` wings (a wing is a pair of opposite panels). [-]
+    fin_root_chord_m, fin_tip_chord_m : float
+        Panel root and tip chords. [m]
+    fin_span_m : float
+        Span of ONE panel, root to tip. [m]
+    fin_sweep_rad : float
+        Leading-edge sweep angle Lambda_LE. [rad]
+    fin_thickness_m : float
+        Panel thickness (flat plate: also the thickness at the mean aerodynamic chord). [m]
+    fin_le_half_angle_rad : float
+        Section wedge half-angle at the leading edge, delta_LE. [rad]
+
+    Raises
+    ------
+    ConfigError
+        If a value is not finite or outside its physical range.
+    """
+
+    diameter_m: float
+    length_m: float
+    nose_length_m: float
+    nozzle_exit_diameter_m: float
+    fin_count: int
+    fin_root_chord_m: float
+    fin_tip_chord_m: float
+    fin_span_m: float
+    fin_sweep_rad: float
+    fin_thickness_m: float
+    fin_le_half_angle_rad: float
+
+    def __post_init__(self) -> None:
+        def bad(name: str, expected: str) -> ConfigError:
+            return ConfigError(
+                f"FleemanGeometry: `{name}` must be {expected}, got {getattr(self, name)!r}"
+            )
+
+        for name in (
+            "diameter_m", "length_m", "nose_length_m", "nozzle_exit_diameter_m",
+            "fin_root_chord_m", "fin_tip_chord_m", "fin_span_m", "fin_sweep_rad",
+            "fin_thickness_m", "fin_le_half_angle_rad",
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise bad(name, "a number")
+            if not math.isfinite(value):
+                raise bad(name, "finite")
+        for name in ("diameter_m", "length_m", "nose_length_m"):
+            if getattr(self, name) <= 0.0:
+                raise bad(name, "positive")
+        if self.nose_length_m > self.length_m:
+            raise bad("nose_length_m", f"at most length_m = {self.length_m!r}")
+        if not 0.0 <= self.nozzle_exit_diameter_m <= self.diameter_m:
+            raise bad("nozzle_exit_diameter_m", f"in [0, diameter_m = {self.diameter_m!r}]")
+        count = self.fin_count
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
+            raise bad("fin_count", "a non-negative integer")
+        if count > 0:
+            for name in ("fin_root_chord_m", "fin_span_m"):
+                if getattr(self, name) <= 0.0:
+                    raise bad(name, "positive when there are fins")
+            for name in ("fin_tip_chord_m", "fin_thickness_m"):
+                if getattr(self, name) < 0.0:
+                    raise bad(name, "non-negative")
+            if not 0.0 <= self.fin_sweep_rad < 0.5 * math.pi:
+                raise bad("fin_sweep_rad", "in [0, pi/2) radians")
+            if not 0.0 <= self.fin_le_half_angle_rad < 0.5 * math.pi:
+                raise bad("fin_le_half_angle_rad", "in [0, pi/2) radians")
+
+    @cached_property
+    def reference_area_m2(self) -> float:
+        """S_ref = pi d^2 / 4. [m^2]"""
+        return 0.25 * math.pi * self.diameter_m**2
+
+    @cached_property
+    def nozzle_exit_area_m2(self) -> float:
+        """A_e = pi d_e^2 / 4. [m^2]"""
+        return 0.25 * math.pi * self.nozzle_exit_diameter_m**2
+
+    @cached_property
+    def wing_count(self) -> float:
+        """n_w = fin_count / 2, the number of wings (pairs of opposite panels). [-]"""
+        return 0.5 * self.fin_count
+
+    @cached_property
+    def wing_area_m2(self) -> float:
+        """S_w, exposed planform area of one wing = 2 x one trapezoidal panel. [m^2]"""
+        return (self.fin_root_chord_m + self.fin_tip_chord_m) * self.fin_span_m
+
+    @cached_property
+    def wing_span_m(self) -> float:
+        """b = 2 x panel span. [m]"""
+        return 2.0 * self.fin_span_m
+
+    @cached_property
+    def mean_aerodynamic_chord_m(self) -> float:
+        """c_mac = 2/3 (c_r + c_t - c_r c_t / (c_r + c_t)) of the trapezoid. [m]"""
+        cr, ct = self.fin_root_chord_m, self.fin_tip_chord_m
+        if cr + ct == 0.0:
+            return 0.0
+        return 2.0 / 3.0 * (cr + ct - cr * ct / (cr + ct))
+
+    @cached_property
+    def thickness_at_mac_m(self) -> float:
+        """t_mac: the panel thickness (flat plate). [m]"""
+        return self.fin_thickness_m
+
+
+# ---------------------------------------------------------------------------------------------
+# The five Fleeman terms
+
+
+def transonic_weight(x):
+    """C1 smoothstep from 0 at x = 0.8 to 1 at x = 1.2.
+
+    Parameters
+    ----------
+    x : array_like, shape (N,)
+        Mach number (body) or leading-edge normal Mach number (fins). [-]
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``s^2 (3 - 2 s)`` with ``s = clip((x - 0.8) / 0.4, 0, 1)``. [-]
+
+    Notes
+    -----
+    Our choice, not Fleeman's: his wave terms jump on at Mach 1. We multiply the supersonic
+    formula, evaluated at ``max(x, 1)``, by this weight, so the wave drag is zero for x <= 0.8,
+    exactly Fleeman's for x >= 1.2, and continuous with a continuous slope in between.
+    """
+    s = np.clip((np.asarray(x, dtype=float) - _BLEND_LOW) / (_BLEND_HIGH - _BLEND_LOW), 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def _friction(coef: float, reynolds_length):
+    return coef * np.maximum(reynolds_length, REYNOLDS_MIN) ** -0.2
+
+
+def _body_friction_coef(geometry: FleemanGeometry) -> float:
+    return _BODY_FRICTION_COEF * geometry.length_m / geometry.diameter_m
+
+
+def _fin_friction_coef(geometry: FleemanGeometry) -> float:
+    return (
+        _FIN_FRICTION_COEF * geometry.wing_count * 2.0 * geometry.wing_area_m2
+        / geometry.reference_area_m2
+    )
+
+
+def body_friction_cd(reynolds_per_m, geometry: FleemanGeometry):
+    """Body skin-friction drag coefficient, Fleeman's fit in Reynolds-number form.
+
+    Parameters
+    ----------
+    reynolds_per_m : array_like, shape (N,)
+        Unit Reynolds number rho V / mu; multiplied by the body length here. [1/m]
+    geometry : FleemanGeometry
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``0.053 (l/d) (K / Re_l)^0.2`` with ``Re_l = reynolds_per_m * l``. [-]
+
+    Notes
+    -----
+    Fleeman (2006) ch. 2 publishes ``0.053 (l/d) [M / (q l)]^0.2`` with q in lbf/ft^2 and l in
+    ft. At sea level ``M / (q l) = K / Re_l`` with ``K = FLEEMAN_K`` = 4793.36 ft/lbf (derived
+    from the 1976 standard atmosphere, 1 ft = 0.3048 m, 1 lbf/ft^2 = 47.880259 Pa), and
+    ``0.053 K^0.2 = 0.289``, which is the turbulent flat-plate law ``0.074 Re^-0.2`` over the
+    wetted area ``4 l / d S_ref``. The Reynolds form follows the viscosity at altitude; the
+    published form (:func:`body_friction_cd_published`) silently assumes sea-level viscosity.
+    Reynolds numbers below ``REYNOLDS_MIN`` are raised to it.
+    """
+    re_l = np.asarray(reynolds_per_m, dtype=float) * geometry.length_m
+    return _friction(_body_friction_coef(geometry), re_l)
+
+
+def fin_friction_cd(reynolds_per_m, geometry: FleemanGeometry):
+    """Fin skin-friction drag coefficient, Fleeman's fit in Reynolds-number form.
+
+    Parameters
+    ----------
+    reynolds_per_m : array_like, shape (N,)
+        Unit Reynolds number rho V / mu; multiplied by the mean aerodynamic chord here. [1/m]
+    geometry : FleemanGeometry
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``n_w 0.0133 (K / Re_c)^0.2 (2 S_w / S_ref)``, ``Re_c = reynolds_per_m * c_mac``. [-]
+
+    Notes
+    -----
+    Fleeman (2006) ch. 2: ``n_w [0.0133 (M / (q c_mac))^0.2] (2 S_w / S_ref)`` in English
+    units; see :func:`body_friction_cd` for K. ``0.0133 K^0.2 = 0.0724``, the turbulent
+    flat-plate ``0.074 Re^-0.2``; ``2 S_w`` is the wetted area (both sides) of one wing.
+    """
+    reynolds_per_m = np.asarray(reynolds_per_m, dtype=float)
+    if geometry.fin_count == 0:
+        return np.zeros_like(reynolds_per_m)
+    re_c = reynolds_per_m * geometry.mean_aerodynamic_chord_m
+    return _friction(_fin_friction_coef(geometry), re_c)
+
+
+def body_friction_cd_published(mach, dynamic_pressure_pa, geometry: FleemanGeometry):
+    """Body skin friction exactly as published: ``0.053 (l/d) [M / (q l)]^0.2``, English units.
+
+    Parameters
+    ----------
+    mach : array_like, shape (N,)
+        Mach number. [-]
+    dynamic_pressure_pa : array_like, shape (N,)
+        Dynamic pressure q; converted to lbf/ft^2 inside. [Pa]
+    geometry : FleemanGeometry
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Drag coefficient. Infinite at M = 0. [-]
+
+    Notes
+    -----
+    Reference only (Fleeman 2006, ch. 2): the simulator uses :func:`body_friction_cd`. q is
+    converted with 1 lbf/ft^2 = 47.880259 Pa and l with 1 ft = 0.3048 m.
+    """
+    q_psf = np.asarray(dynamic_pressure_pa, dtype=float) / PSF_PA
+    l_ft = geometry.length_m / FT_M
+    with np.errstate(divide="ignore", invalid="ignore"):
+        group = np.asarray(mach, dtype=float) / (q_psf * l_ft)
+    return 0.053 * (geometry.length_m / geometry.diameter_m) * group**0.2
+
+
+def fin_friction_cd_published(mach, dynamic_pressure_pa, geometry: FleemanGeometry):
+    """Fin skin friction exactly as published: ``n_w 0.0133 [M/(q c_mac)]^0.2 (2 S_w/S_ref)``.
+
+    Parameters
+    ----------
+    mach : array_like, shape (N,)
+        Mach number. [-]
+    dynamic_pressure_pa : array_like, shape (N,)
+        Dynamic pressure q; converted to lbf/ft^2 inside. [Pa]
+    geometry : FleemanGeometry
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Drag coefficient. Infinite at M = 0. [-]
+
+    Notes
+    -----
+    Reference only (Fleeman 2006, ch. 2), English units inside (see
+    :func:`body_friction_cd_published`); the simulator uses :func:`fin_friction_cd`.
+    """
+    q_psf = np.asarray(dynamic_pressure_pa, dtype=float) / PSF_PA
+    c_ft = geometry.mean_aerodynamic_chord_m / FT_M
+    with np.errstate(divide="ignore", invalid="ignore"):
+        group = np.asarray(mach, dtype=float) / (q_psf * c_ft)
+    area_ratio = 2.0 * geometry.wing_area_m2 / geometry.reference_area_m2
+    return geometry.wing_count * 0.0133 * group**0.2 * area_ratio
+
+
+def _base(mach, powered, powered_factor: float):
+    mach = np.asarray(mach, dtype=float)
+    coasting = np.where(mach < 1.0, 0.12 + 0.13 * mach * mach, 0.25 / np.maximum(mach, 1.0))
+    return np.where(powered, coasting * powered_factor, coasting)
+
+
+def base_cd(mach, geometry: FleemanGeometry, powered):
+    """Base drag coefficient, coasting or powered.
+
+    Parameters
+    ----------
+    mach : array_like, shape (N,)
+        Mach number. [-]
+    geometry : FleemanGeometry
+    powered : array_like of bool, shape (N,)
+        True while the motor thrusts; broadcast with ``mach``.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Coasting ``0.12 + 0.13 M^2`` (M < 1) or ``0.25 / M`` (M >= 1); powered, that times
+        ``(1 - A_e / S_ref)``. [-]
+
+    Notes
+    -----
+    Fleeman (2006) ch. 2; thesis eqs. (2.8)-(2.11). Continuous at M = 1 (both give 0.25).
+    """
+    factor = 1.0 - geometry.nozzle_exit_area_m2 / geometry.reference_area_m2
+    return _base(mach, powered, factor)
+
+
+def _body_wave_coef(geometry: FleemanGeometry) -> float:
+    return math.atan(0.5 / (geometry.nose_length_m / geometry.diameter_m)) ** 1.69
+
+
+def _body_wave(mach, coef: float):
+    mach = np.asarray(mach, dtype=float)
+    m = np.maximum(mach, 1.0)
+    return transonic_weight(mach) * coef * (1.586 + 1.834 / (m * m))
+
+
+def body_wave_cd(mach, geometry: FleemanGeometry):
+    """Body (nose) wave drag coefficient, blended through the transonic region.
+
+    Parameters
+    ----------
+    mach : array_like, shape (N,)
+        Mach number. [-]
+    geometry : FleemanGeometry
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``w(M) (1.586 + 1.834 / m^2) [atan(0.5 / (l_N / d))]^1.69`` with ``m = max(M, 1)`` and
+        ``w`` the :func:`transonic_weight`: 0 for M <= 0.8, Fleeman's value for M >= 1.2. [-]
+
+    Notes
+    -----
+    Fleeman (2006) ch. 2; thesis eq. (2.12). The arctangent is in radians.
+    """
+    return _body_wave(mach, _body_wave_coef(geometry))
+
+
+def _fin_wave_coef(geometry: FleemanGeometry) -> float:
+    if geometry.fin_count == 0:
+        return 0.0
+    return (
+        geometry.wing_count
+        * math.sin(geometry.fin_le_half_angle_rad) ** 2
+        * math.cos(geometry.fin_sweep_rad)
+        * geometry.thickness_at_mac_m
+        * geometry.wing_span_m
+        / geometry.reference_area_m2
+    )
+
+
+def _fin_wave(mach, cos_sweep: float, coef: float):
+    mach_le = np.asarray(mach, dtype=float) * cos_sweep
+    m2 = np.maximum(mach_le, 1.0) ** 2
+    g = GAMMA
+    # Rayleigh pitot ratio p0'/p: stagnation pressure behind a normal shock over static.
+    pitot = (0.5 * (g + 1.0) * m2) ** (g / (g - 1.0)) * (
+        (g + 1.0) / (2.0 * g * m2 - (g - 1.0))
+    ) ** (1.0 / (g - 1.0))
+    return transonic_weight(mach_le) * coef * (2.0 / (g * m2)) * (pitot - 1.0)
+
+
+def fin_wave_cd(mach, geometry: FleemanGeometry):
+    """Fin (wing) leading-edge wave drag coefficient, blended through the transonic region.
+
+    Parameters
+    ----------
+    mach : array_like, shape (N,)
+        Free-stream Mach number; the leading-edge normal Mach is ``M cos(Lambda_LE)``. [-]
+    geometry : FleemanGeometry
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``w(M_LE) n_w [2/(gamma m^2)] {[((gamma+1) m^2/2)^(gamma/(gamma-1))
+        ((gamma+1)/(2 gamma m^2 - (gamma-1)))^(1/(gamma-1))] - 1} sin^2(delta_LE)
+        cos(Lambda_LE) t_mac b / S_ref`` with ``m = max(M_LE, 1)``: zero for M_LE <= 0.8,
+        Fleeman's value for M_LE >= 1.2. [-]
+
+    Notes
+    -----
+    Fleeman (2006) ch. 2; thesis eqs. (2.13)-(2.14), with angles in radians (the thesis code
+    converts with ``*180/pi``, a bug). gamma = 1.4, b = two panel spans, t_mac = thickness.
+    """
+    return _fin_wave(mach, math.cos(geometry.fin_sweep_rad), _fin_wave_coef(geometry))
+
+
+def fleeman_cd(mach, reynolds, geometry: FleemanGeometry, powered):
+    """Total zero-lift drag coefficient: the sum of the five Fleeman terms.
+
+    Parameters
+    ----------
+    mach : array_like, shape (N,)
+        Mach number. [-]
+    reynolds : array_like, shape (N,)
+        Unit Reynolds number rho V / mu, the same array serving the body (times l) and the
+        fins (times c_mac). [1/m]
+    geometry : FleemanGeometry
+    powered : array_like of bool, shape (N,)
+        True while thrusting; broadcast with ``mach``.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Drag coefficient referenced to S_ref = pi d^2 / 4. [-]
+
+    Notes
+    -----
+    Fleeman, *Tactical Missile Design*, 2nd ed. (AIAA 2006), ch. 2; seed thesis section 2.3.
+    See the term functions for the conversions and the transonic blend.
+    """
+    return FleemanDrag(geometry).cd(mach, reynolds, powered)
+
+
+# ---------------------------------------------------------------------------------------------
+# Drag models for the integrator
+
+
+class DragModel(Protocol):
+    """What the integrator calls: ``cd(mach, reynolds_per_m, powered) -> ndarray``."""
+
+    def cd(self, mach, reynolds_per_m, powered) -> np.ndarray:
+        """Drag coefficient, shape (N,): mach [-], reynolds_per_m [1/m], powered (bool)."""
+        ...
+
+
+@dataclass(frozen=True)
+class FleemanDrag:
+    """The Fleeman build-up for one geometry, its constants computed once.
+
+    Parameters
+    ----------
+    geometry : FleemanGeometry
+    """
+
+    geometry: FleemanGeometry
+    _friction_terms: tuple = field(init=False, repr=False, compare=False)
+    _base_factor: float = field(init=False, repr=False, compare=False)
+    _body_wave_coef: float = field(init=False, repr=False, compare=False)
+    _cos_sweep: float = field(init=False, repr=False, compare=False)
+    _fin_wave_coef: float = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        g = self.geometry
+        friction = [(_body_friction_coef(g), g.length_m)]
+        if g.fin_count > 0:
+            friction.append((_fin_friction_coef(g), g.mean_aerodynamic_chord_m))
+        setattr_ = object.__setattr__
+        setattr_(self, "_friction_terms", tuple(friction))
+        setattr_(self, "_base_factor", 1.0 - g.nozzle_exit_area_m2 / g.reference_area_m2)
+        setattr_(self, "_body_wave_coef", _body_wave_coef(g))
+        setattr_(self, "_cos_sweep", math.cos(g.fin_sweep_rad))
+        setattr_(self, "_fin_wave_coef", _fin_wave_coef(g))
+
+    def cd(self, mach, reynolds_per_m, powered) -> np.ndarray:
+        """Total drag coefficient, shape (N,).
+
+        Parameters
+        ----------
+        mach : array_like, shape (N,)
+            Mach number. [-]
+        reynolds_per_m : array_like, shape (N,)
+            Unit Reynolds number rho V / mu. [1/m]
+        powered : array_like of bool, shape (N,)
+            True while thrusting.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            Drag coefficient referenced to S_ref. [-]
+        """
+        mach = np.asarray(mach, dtype=float)
+        reynolds_per_m = np.asarray(reynolds_per_m, dtype=float)
+        total = _base(mach, powered, self._base_factor)
+        total = total + _body_wave(mach, self._body_wave_coef)
+        for coef, length in self._friction_terms:
+            total = total + _friction(coef, reynolds_per_m * length)
+        if self._fin_wave_coef:
+            total = total + _fin_wave(mach, self._cos_sweep, self._fin_wave_coef)
+        return total
+
+
+@dataclass(frozen=True)
+class DragTable:
+    """A zero-lift drag coefficient tabulated against Mach number.
+
+    Parameters
+    ----------
+    mach : ndarray, shape (K,)
+        Mach numbers, strictly increasing, K >= 2. [-]
+    cd : ndarray, shape (K,)
+        Drag coefficients, non-negative. [-]
+    source : Path or str
+        Where the table came from (for messages).
+
+    Raises
+    ------
+    ConfigError
+        If the arrays are not 1-D, of equal length >= 2, finite, with Mach strictly increasing
+        and Cd >= 0.
+    """
+
+    mach: np.ndarray
+    cd_values: np.ndarray
+    source: Path | str = "<table>"
+
+    def __post_init__(self) -> None:
+        mach = np.array(self.mach, dtype=float)
+        cd = np.array(self.cd_values, dtype=float)
+        where = f"{self.source}"
+        if mach.ndim != 1 or cd.shape != mach.shape or mach.size < 2:
+            raise ConfigError(
+                f"{where}: a drag table needs two 1-D arrays of the same length >= 2, "
+                f"got shapes {mach.shape} and {cd.shape}"
+            )
+        if not (np.all(np.isfinite(mach)) and np.all(np.isfinite(cd))):
+            raise ConfigError(f"{where}: drag table values must be finite")
+        if np.any(np.diff(mach) <= 0.0):
+            i = int(np.argmax(np.diff(mach) <= 0.0))
+            raise ConfigError(
+                f"{where}: Mach must be strictly increasing, got {mach[i + 1]!r} "
+                f"after {mach[i]!r} (row {i + 2})"
+            )
+        if np.any(cd < 0.0):
+            raise ConfigError(f"{where}: Cd must be non-negative, got {cd.min()!r}")
+        mach.flags.writeable = False
+        cd.flags.writeable = False
+        object.__setattr__(self, "mach", mach)
+        object.__setattr__(self, "cd_values", cd)
+
+    def cd(self, mach) -> np.ndarray:
+        """Linear interpolation in Mach; constant (end value) outside the table.
+
+        Parameters
+        ----------
+        mach : array_like, shape (N,)
+            Mach number. [-]
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            Drag coefficient. [-]
+        """
+        return np.interp(mach, self.mach, self.cd_values)
+
+
+@dataclass(frozen=True)
+class TableDrag:
+    """Tabulated drag: the power-on table while thrusting, else the power-off one.
+
+    Parameters
+    ----------
+    power_off : DragTable
+    power_on : DragTable or None
+        When None, the power-off table is used throughout.
+
+    Notes
+    -----
+    The Reynolds number is ignored: tables are functions of Mach only.
+    """
+
+    power_off: DragTable
+    power_on: DragTable | None = None
+
+    def cd(self, mach, reynolds_per_m=None, powered=False) -> np.ndarray:
+        """Drag coefficient, shape (N,). mach [-]; reynolds_per_m ignored; powered (bool)."""
+        off = self.power_off.cd(mach)
+        if self.power_on is None:
+            return off
+        return np.where(powered, self.power_on.cd(mach), off)
+
+
+# ---------------------------------------------------------------------------------------------
+# Loading tables
+
+_RASAERO_MACH = ("mach", "mach number")
+_RASAERO_COLUMNS = {
+    "power_off": ("cd power-off", "CD Power-Off"),
+    "power_on": ("cd power-on", "CD Power-On"),
+}
+_MAX_SHOWN = 60
+
+
+def _shown(text: str) -> str:
+    text = text if len(text) <= _MAX_SHOWN else text[:_MAX_SHOWN] + "..."
+    return repr(text)
+
+
+def _split(line: str, delimiter: str | None) -> list[str]:
+    if delimiter is None:
+        return line.split()
+    return [cell.strip() for cell in line.split(delimiter)]
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
+def load_drag_table(path, column: str | None = None) -> DragTable:
+    """Read a drag table file.
+
+    Accepted forms:
+
+    - two columns ``mach,cd``, with or without one header line; comma, semicolon or whitespace
+      separated; numbers as Python ``float`` reads them (``01.05`` is 1.05);
+    - a RASAero II aero export, read by column name: ``Mach`` (or ``Mach Number``), ``Alpha``
+      (only rows with Alpha == 0 are kept), ``CD Power-Off`` and ``CD Power-On``.
+
+    Blank lines are skipped; a UTF-8 byte-order mark is accepted.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : {'power_off', 'power_on'} or None
+        Which RASAero column to read (default 'power_off'). A two-column table is read as it is.
+
+    Returns
+    -------
+    DragTable
+        With ``source`` = ``path``. Its ``cd`` holds the end values outside the Mach range.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file and the line (1-based in the file): missing or unreadable
+        file, not UTF-8, missing columns, wrong number of cells, non-numeric or non-finite cells,
+        negative Mach or Cd, fewer than two rows, or Mach not strictly increasing (a repeated
+        Mach included).
+    """
+    path = Path(path)
+    if column is None:
+        column = "power_off"
+    if column not in _RASAERO_COLUMNS:
+        raise ConfigError(
+            f"{path}: drag table column must be 'power_off' or 'power_on', got {column!r}"
+        )
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: drag table file not found") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read drag table: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{path}: drag table is not UTF-8 text (byte {exc.start}); expected a CSV of numbers"
+        ) from None
+
+    lines = [(n, raw.rstrip("\r").strip()) for n, raw in enumerate(text.split("\n"), start=1)]
+    lines = [(n, line) for n, line in lines if line]
+    if not lines:
+        raise ConfigError(f"{path}: drag table is empty; expected rows of mach,cd")
+
+    first_no, first = lines[0]
+    delimiter = ";" if ";" in first else "," if "," in first else None
+    head = _split(first, delimiter)
+
+    mach_col, cd_col, alpha_col = 0, 1, None
+    width = 2
+    rows = lines
+    if not all(_is_number(cell) for cell in head):
+        rows = lines[1:]
+        names = [re.sub(r"\s+", " ", cell).lower() for cell in head]
+        width = len(names)
+        if width != 2:
+            mach_col = next((names.index(n) for n in _RASAERO_MACH if n in names), None)
+            wanted, wanted_label = _RASAERO_COLUMNS[column]
+            missing = [
+                label
+                for label, ok in (
+                    ("Mach", mach_col is not None),
+                    ("Alpha", "alpha" in names),
+                    (wanted_label, wanted in names),
+                )
+                if not ok
+            ]
+            if missing:
+                raise ConfigError(
+                    f"{path}: line {first_no}: header {_shown(first)} lacks column(s) "
+                    f"{', '.join(missing)}; expected `mach,cd` or a RASAero II export with "
+                    f"Mach, Alpha, CD Power-Off, CD Power-On"
+                )
+            alpha_col = names.index("alpha")
+            cd_col = names.index(wanted)
+
+    mach_values: list[float] = []
+    cd_values: list[float] = []
+    line_numbers: list[int] = []
+    mach_texts: list[str] = []
+    for n, line in rows:
+        cells = _split(line, delimiter)
+        if len(cells) != width:
+            raise ConfigError(
+                f"{path}: line {n}: found {len(cells)} cell(s) in {_shown(line)}, "
+                f"expected {width}"
+            )
+        values = {}
+        for name, col in (("Mach", mach_col), ("Cd", cd_col), ("Alpha", alpha_col)):
+            if col is None:
+                continue
+            try:
+                value = float(cells[col])
+            except ValueError:
+                raise ConfigError(
+                    f"{path}: line {n}: {name} {_shown(cells[col])} is not a number"
+                ) from None
+            if not math.isfinite(value):
+                raise ConfigError(
+                    f"{path}: line {n}: {name} {_shown(cells[col])} is not a finite number"
+                )
+            values[name] = value
+        if alpha_col is not None and values["Alpha"] != 0.0:
+            continue
+        if values["Mach"] < 0.0:
+            raise ConfigError(
+                f"{path}: line {n}: Mach {cells[mach_col]} is negative; expected >= 0"
+            )
+        if values["Cd"] < 0.0:
+            raise ConfigError(f"{path}: line {n}: Cd {cells[cd_col]} is negative; expected >= 0")
+        if mach_values and values["Mach"] <= mach_values[-1]:
+            raise ConfigError(
+                f"{path}: Mach {cells[mach_col]} at line {n} is not greater than "
+                f"{mach_texts[-1]} at line {line_numbers[-1]}; Mach must be strictly increasing"
+                + (" (repeated Mach)" if values["Mach"] == mach_values[-1] else "")
+            )
+        mach_values.append(values["Mach"])
+        cd_values.append(values["Cd"])
+        line_numbers.append(n)
+        mach_texts.append(cells[mach_col])
+
+    if len(mach_values) < 2:
+        what = "rows with Alpha = 0" if alpha_col is not None else "data rows"
+        raise ConfigError(
+            f"{path}: found {len(mach_values)} {what}, expected at least 2 (mach,cd)"
+        )
+    return DragTable(np.array(mach_values), np.array(cd_values), path)
