@@ -1,0 +1,607 @@
+"""Rocket and site TOML files -> frozen dataclasses (SPEC 3.2, 3.3).
+
+Everything the user can get wrong is checked here, before anything flies or is written: unknown
+keys, wrong types, missing keys, impossible values, missing files. Every problem raises
+:class:`~dispersion.errors.ConfigError` with one line naming the file, the table and key, the value
+found and what was expected. Relative paths resolve against the file that names them.
+
+Units: the keys carry them (``_m``, ``_kg``, ``_deg``, ``_s``, ``_m2``). The dataclasses keep the
+user's units (degrees included) so that the manifest can echo them; the flight engine converts
+degrees to radians once, when it builds its arrays.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+from dispersion.errors import ConfigError
+
+NOSE_SHAPES = ("haack", "ogive", "conical", "parabolic", "elliptical")
+DISTRIBUTIONS = ("normal", "uniform", "triangular")
+
+#: Parameters a rocket file may perturb, with the unit each is in.
+ROCKET_UNCERTAIN = {
+    "thrust_scale": "1",
+    "burn_time_scale": "1",
+    "cd_scale": "1",
+    "dry_mass_kg": "kg",
+    "drogue_cds_m2": "m2",
+    "main_cds_m2": "m2",
+    "drogue_delay_s": "s",
+    "main_delay_s": "s",
+    "main_deploy_altitude_m": "m",
+}
+#: Parameters a site file may perturb.
+SITE_UNCERTAIN = {
+    "rail_elevation_deg": "deg",
+    "rail_azimuth_deg": "deg",
+    "wind_speed_scale": "1",
+    "wind_from_offset_deg": "deg",
+}
+
+
+# --------------------------------------------------------------------------------------------
+# dataclasses
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """One ``[uncertainty]`` entry: how a parameter varies from rocket to rocket.
+
+    ``normal`` uses ``mean`` (the nominal value when not given) and ``std``, optionally truncated
+    to [``low``, ``high``]; ``uniform`` uses ``low`` and ``high``; ``triangular`` uses ``low``,
+    ``mode`` and ``high``. Values are in the unit of the parameter's name.
+    """
+
+    name: str
+    dist: str
+    mean: float | None = None
+    std: float | None = None
+    low: float | None = None
+    high: float | None = None
+    mode: float | None = None
+
+
+@dataclass(frozen=True)
+class Nose:
+    shape: str
+    length_m: float
+    haack_c: float = 0.0
+
+
+@dataclass(frozen=True)
+class Fins:
+    count: int
+    root_chord_m: float
+    tip_chord_m: float
+    span_m: float
+    sweep_deg: float
+    thickness_m: float
+    leading_edge_angle_deg: float
+
+
+@dataclass(frozen=True)
+class Drag:
+    model: str  # "fleeman" | "table"
+    power_off: Path | None = None
+    power_on: Path | None = None
+
+
+@dataclass(frozen=True)
+class MotorRef:
+    file: Path
+    name: str | None = None
+    propellant_mass_kg: float | None = None
+
+
+@dataclass(frozen=True)
+class Parachute:
+    """A parachute: drag area, when it deploys, and how long it takes to open."""
+
+    cds_m2: float
+    deploy: str  # "apogee" | "altitude"
+    deploy_altitude_m: float | None = None  # AGL, while descending, when deploy == "altitude"
+    delay_s: float = 0.0
+    inflation_time_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class RocketConfig:
+    path: Path
+    name: str
+    dry_mass_kg: float
+    diameter_m: float
+    length_m: float
+    nozzle_exit_diameter_m: float
+    nose: Nose | None
+    fins: Fins | None
+    drag: Drag
+    motor: MotorRef
+    drogue: Parachute | None
+    main: Parachute | None
+    uncertainty: tuple[Distribution, ...] = ()
+
+    @property
+    def reference_area_m2(self) -> float:
+        return math.pi * self.diameter_m**2 / 4.0
+
+    @property
+    def scenarios(self) -> tuple[str, ...]:
+        """Descent scenarios this rocket has (SPEC 2: three with two chutes, else fewer)."""
+        if self.drogue is not None and self.main is not None:
+            return ("main", "drogue", "ballistic")
+        if self.drogue is not None or self.main is not None:
+            return ("main", "ballistic")
+        return ("ballistic",)
+
+
+@dataclass(frozen=True)
+class Launch:
+    rail_length_m: float
+    elevation_deg: float
+    azimuth_deg: float
+
+
+@dataclass(frozen=True)
+class AtmosphereConfig:
+    model: str  # "isa" | "sounding"
+    ground_temperature_k: float | None = None
+    ground_pressure_pa: float | None = None
+    sounding: Path | None = None
+
+
+@dataclass(frozen=True)
+class Turbulence:
+    std_mps: float
+    correlation_length_m: float
+
+
+@dataclass(frozen=True)
+class WindConfig:
+    model: str  # "constant" | "power_law" | "profile" | "sounding"
+    speed_mps: float = 0.0
+    from_deg: float = 0.0
+    reference_height_m: float = 10.0
+    exponent: float = 0.14
+    profile: Path | None = None
+    turbulence: Turbulence | None = None
+
+
+@dataclass(frozen=True)
+class SiteConfig:
+    path: Path
+    name: str
+    latitude_deg: float
+    longitude_deg: float
+    elevation_m: float
+    launch: Launch
+    atmosphere: AtmosphereConfig
+    wind: WindConfig
+    boundary_deg: tuple[tuple[float, float], ...] | None = None
+    uncertainty: tuple[Distribution, ...] = ()
+
+
+# --------------------------------------------------------------------------------------------
+# checked access to one TOML table
+
+
+class _Table:
+    """A TOML table being read: typed getters that name file, table and key on every error.
+
+    Call :meth:`done` last: any key nobody asked for is an unknown key.
+    """
+
+    def __init__(self, path: Path, name: str, data: object):
+        self.path, self.name = path, name
+        if not isinstance(data, dict):
+            self._fail(None, f"must be a table, got {_show(data)}")
+        self.data = data
+        self.seen: set[str] = set()
+
+    def _where(self, key: str | None) -> str:
+        table = f"[{self.name}]" if self.name else "top level"
+        return f"{self.path}: {table}" + (f" `{key}`" if key else "")
+
+    def _fail(self, key: str | None, what: str):
+        raise ConfigError(f"{self._where(key)} {what}")
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def _get(self, key: str, required: bool):
+        self.seen.add(key)
+        if key not in self.data:
+            if required:
+                self._fail(key, "is missing")
+            return None
+        return self.data[key]
+
+    def float(self, key, *, required=True, default=None, positive=False, nonneg=False,
+              low=None, high=None, low_open=False):
+        value = self._get(key, required)
+        if value is None:
+            return default
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self._fail(key, f"must be a number, got {_show(value)}")
+        value = float(value)
+        if not math.isfinite(value):
+            self._fail(key, f"must be a finite number, got {value!r}")
+        if positive and value <= 0:
+            self._fail(key, f"must be positive, got {value!r}")
+        if nonneg and value < 0:
+            self._fail(key, f"must not be negative, got {value!r}")
+        if low is not None and (value < low or (low_open and value == low)):
+            bound = "greater than" if low_open else "at least"
+            self._fail(key, f"must be {bound} {low}, got {value!r}")
+        if high is not None and value > high:
+            self._fail(key, f"must be at most {high}, got {value!r}")
+        return value
+
+    def int(self, key, *, required=True, default=None, low=None):
+        value = self._get(key, required)
+        if value is None:
+            return default
+        if isinstance(value, bool) or not isinstance(value, int):
+            self._fail(key, f"must be an integer, got {_show(value)}")
+        if low is not None and value < low:
+            self._fail(key, f"must be at least {low}, got {value!r}")
+        return value
+
+    def str(self, key, *, required=True, default=None, choices=None):
+        value = self._get(key, required)
+        if value is None:
+            return default
+        if not isinstance(value, str):
+            self._fail(key, f"must be a string, got {_show(value)}")
+        if choices is not None and value not in choices:
+            self._fail(key, f"must be one of {', '.join(choices)}, got {value!r}")
+        return value
+
+    def file(self, key, *, required=True):
+        """A path to an existing file, resolved against the directory of this TOML file."""
+        value = self.str(key, required=required)
+        if value is None:
+            return None
+        resolved = (self.path.parent / value).resolve()
+        if not resolved.is_file():
+            self._fail(key, f"names {value!r}, but {resolved} is not a file")
+        return resolved
+
+    def table(self, key, *, required=True):
+        value = self._get(key, required)
+        if value is None:
+            return None
+        return _Table(self.path, f"{self.name}.{key}" if self.name else key, value)
+
+    def done(self):
+        unknown = sorted(set(self.data) - self.seen)
+        if unknown:
+            self._fail(unknown[0], "is not a known key")
+
+
+def _show(value) -> str:
+    kind = {bool: "boolean", str: "string", int: "integer", float: "number", list: "array",
+            dict: "table"}.get(type(value), type(value).__name__)
+    text = repr(value)
+    if len(text) > 40:
+        text = text[:37] + "..."
+    return f"{kind} {text}"
+
+
+def _read_toml(path: str | Path) -> tuple[Path, dict]:
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, expected a TOML file") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8-sig")
+        data = tomllib.loads(text)
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    return path.resolve(), data
+
+
+# --------------------------------------------------------------------------------------------
+# uncertainty
+
+
+def _uncertainty(root: _Table, allowed: dict[str, str], nominal: dict[str, float]):
+    table = root.table("uncertainty", required=False)
+    if table is None:
+        return ()
+    out = []
+    for name in table.data:
+        if name not in allowed:
+            table._fail(name, f"is not a parameter that can vary; known: {', '.join(allowed)}")
+        spec = table.table(name)
+        dist = spec.str("dist", choices=DISTRIBUTIONS)
+        if dist == "normal":
+            d = Distribution(name, dist, mean=spec.float("mean", required=False),
+                             std=spec.float("std", positive=True),
+                             low=spec.float("low", required=False),
+                             high=spec.float("high", required=False))
+            centre = nominal[name] if d.mean is None else d.mean
+            if d.low is not None and d.high is not None and not d.low < d.high:
+                spec._fail("low", f"must be less than high = {d.high!r}, got {d.low!r}")
+            # A truncation window far out in the tail leaves almost no probability mass: the
+            # sampler would then be drawing from numerical noise. Ask for one within 8 sigma.
+            if d.low is not None and d.low > centre + 8 * d.std:
+                spec._fail("low", f"= {d.low!r} lies beyond 8 std above the mean {centre!r}")
+            if d.high is not None and d.high < centre - 8 * d.std:
+                spec._fail("high", f"= {d.high!r} lies beyond 8 std below the mean {centre!r}")
+        elif dist == "uniform":
+            d = Distribution(name, dist, low=spec.float("low"), high=spec.float("high"))
+            if not d.low < d.high:
+                spec._fail("high", f"must be greater than low = {d.low!r}, got {d.high!r}")
+        else:
+            d = Distribution(name, dist, low=spec.float("low"), mode=spec.float("mode"),
+                             high=spec.float("high"))
+            if not d.low < d.high:
+                spec._fail("high", f"must be greater than low = {d.low!r}, got {d.high!r}")
+            if not d.low <= d.mode <= d.high:
+                spec._fail("mode", f"must lie in [low, high] = [{d.low!r}, {d.high!r}], "
+                                   f"got {d.mode!r}")
+        spec.done()
+        out.append(d)
+    table.done()
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------------------------
+# rocket
+
+
+def _parachute(table: _Table | None, default_deploy: str) -> Parachute | None:
+    if table is None:
+        return None
+    deploy = table.str("deploy", required=False, default=default_deploy,
+                       choices=("apogee", "altitude"))
+    chute = Parachute(
+        cds_m2=table.float("cds_m2", positive=True),
+        deploy=deploy,
+        deploy_altitude_m=table.float("deploy_altitude_m", required=deploy == "altitude",
+                                      positive=True),
+        delay_s=table.float("delay_s", required=False, default=0.0, nonneg=True),
+        inflation_time_s=table.float("inflation_time_s", required=False, default=0.0,
+                                     nonneg=True),
+    )
+    if deploy == "apogee" and chute.deploy_altitude_m is not None:
+        table._fail("deploy_altitude_m", 'is only meaningful with deploy = "altitude"')
+    table.done()
+    return chute
+
+
+def load_rocket(path: str | Path) -> RocketConfig:
+    """Read and check a rocket file (SPEC 3.2). Raises ConfigError naming file and key."""
+    path, data = _read_toml(path)
+    root = _Table(path, "", data)
+    rk = root.table("rocket")
+    name = rk.str("name")
+    dry = rk.float("dry_mass_kg", positive=True)
+    diameter = rk.float("diameter_m", positive=True)
+    length = rk.float("length_m", positive=True)
+    nozzle = rk.float("nozzle_exit_diameter_m", required=False, default=0.0, nonneg=True)
+    if nozzle > diameter:
+        rk._fail("nozzle_exit_diameter_m", f"must not exceed diameter_m = {diameter!r}, "
+                                           f"got {nozzle!r}")
+    nose = fins = None
+    nt = rk.table("nose", required=False)
+    if nt is not None:
+        nose = Nose(shape=nt.str("shape", choices=NOSE_SHAPES),
+                    length_m=nt.float("length_m", positive=True),
+                    haack_c=nt.float("haack_c", required=False, default=0.0, low=0.0, high=1.0))
+        if nose.length_m >= length:
+            nt._fail("length_m", f"must be shorter than the rocket ({length!r} m), "
+                                 f"got {nose.length_m!r}")
+        nt.done()
+    ft = rk.table("fins", required=False)
+    if ft is not None:
+        fins = Fins(count=ft.int("count", low=2),
+                    root_chord_m=ft.float("root_chord_m", positive=True),
+                    tip_chord_m=ft.float("tip_chord_m", nonneg=True),
+                    span_m=ft.float("span_m", positive=True),
+                    sweep_deg=ft.float("sweep_deg", low=-80.0, high=80.0),
+                    thickness_m=ft.float("thickness_m", positive=True),
+                    leading_edge_angle_deg=ft.float("leading_edge_angle_deg", required=False,
+                                                    default=10.0, low=0.0, low_open=True,
+                                                    high=45.0))
+        ft.done()
+    dt = rk.table("drag", required=False)
+    if dt is None:
+        drag = Drag("fleeman")
+    else:
+        model = dt.str("model", choices=("fleeman", "table"))
+        drag = Drag(model, power_off=dt.file("power_off", required=model == "table"),
+                    power_on=dt.file("power_on", required=False))
+        if model == "fleeman" and (drag.power_off or drag.power_on):
+            dt._fail("power_off" if drag.power_off else "power_on",
+                     'is only used with model = "table"')
+        dt.done()
+    if drag.model == "fleeman":
+        for key, part in (("nose", nose), ("fins", fins)):
+            if part is None:
+                rk._fail(key, 'table [rocket.%s] is required by the "fleeman" drag model' % key)
+    rk.done()
+
+    mt = root.table("motor")
+    motor = MotorRef(file=mt.file("file"), name=mt.str("name", required=False),
+                     propellant_mass_kg=mt.float("propellant_mass_kg", required=False,
+                                                 positive=True))
+    mt.done()
+
+    drogue = main = None
+    rt = root.table("recovery", required=False)
+    if rt is not None:
+        drogue = _parachute(rt.table("drogue", required=False), "apogee")
+        main = _parachute(rt.table("main", required=False), "altitude")
+        rt.done()
+
+    nominal = {"thrust_scale": 1.0, "burn_time_scale": 1.0, "cd_scale": 1.0, "dry_mass_kg": dry,
+               "drogue_cds_m2": drogue.cds_m2 if drogue else math.nan,
+               "drogue_delay_s": drogue.delay_s if drogue else math.nan,
+               "main_cds_m2": main.cds_m2 if main else math.nan,
+               "main_delay_s": main.delay_s if main else math.nan,
+               "main_deploy_altitude_m": (main.deploy_altitude_m or math.nan) if main else math.nan}
+    uncertainty = _uncertainty(root, ROCKET_UNCERTAIN, nominal)
+    for d in uncertainty:
+        if math.isnan(nominal[d.name]):
+            root._fail("uncertainty", f"varies `{d.name}`, which this rocket does not have")
+    root.done()
+    return RocketConfig(path, name, dry, diameter, length, nozzle, nose, fins, drag, motor,
+                        drogue, main, uncertainty)
+
+
+# --------------------------------------------------------------------------------------------
+# site
+
+
+def load_site(path: str | Path) -> SiteConfig:
+    """Read and check a site file (SPEC 3.3). Raises ConfigError naming file and key."""
+    path, data = _read_toml(path)
+    root = _Table(path, "", data)
+    st = root.table("site")
+    name = st.str("name")
+    lat = st.float("latitude_deg", low=-90.0, high=90.0)
+    lon = st.float("longitude_deg", low=-180.0, high=360.0)
+    elev = st.float("elevation_m", low=-500.0, high=10000.0)
+    st.done()
+
+    lt = root.table("launch")
+    launch = Launch(rail_length_m=lt.float("rail_length_m", positive=True),
+                    elevation_deg=lt.float("elevation_deg", low=0.0, low_open=True, high=90.0),
+                    azimuth_deg=lt.float("azimuth_deg", required=False, default=0.0))
+    lt.done()
+
+    at = root.table("atmosphere", required=False)
+    if at is None:
+        atmosphere = AtmosphereConfig("isa")
+    else:
+        model = at.str("model", required=False, default="isa", choices=("isa", "sounding"))
+        atmosphere = AtmosphereConfig(
+            model,
+            ground_temperature_k=at.float("ground_temperature_k", required=False, low=150.0,
+                                          high=350.0),
+            ground_pressure_pa=at.float("ground_pressure_pa", required=False, low=30000.0,
+                                        high=110000.0),
+            sounding=at.file("sounding", required=model == "sounding"))
+        if model == "isa" and atmosphere.sounding is not None:
+            at._fail("sounding", 'is only used with model = "sounding"')
+        at.done()
+
+    wt = root.table("wind")
+    model = wt.str("model", choices=("constant", "power_law", "profile", "sounding"))
+    speed = wt.float("speed_mps", required=model in ("constant", "power_law"), default=0.0,
+                     nonneg=True, high=150.0)
+    from_deg = wt.float("from_deg", required=model in ("constant", "power_law"), default=0.0)
+    ref = wt.float("reference_height_m", required=False, default=10.0, positive=True)
+    exponent = wt.float("exponent", required=False, default=0.14, low=0.0, high=1.0)
+    profile = wt.file("profile", required=model == "profile")
+    if model != "profile" and profile is not None:
+        wt._fail("profile", 'is only used with model = "profile"')
+    if model == "sounding" and atmosphere.sounding is None:
+        wt._fail("model", 'is "sounding", but [atmosphere] names no `sounding` file')
+    tt = wt.table("turbulence", required=False)
+    turbulence = None
+    if tt is not None:
+        turbulence = Turbulence(std_mps=tt.float("std_mps", nonneg=True, high=50.0),
+                                correlation_length_m=tt.float("correlation_length_m",
+                                                              positive=True))
+        tt.done()
+    wt.done()
+    wind = WindConfig(model, speed, from_deg, ref, exponent, profile, turbulence)
+
+    boundary = None
+    rg = root.table("range", required=False)
+    if rg is not None:
+        raw = rg._get("boundary_deg", True)
+        if not isinstance(raw, list) or len(raw) < 3:
+            rg._fail("boundary_deg", f"must be a list of at least 3 [latitude_deg, "
+                                     f"longitude_deg] pairs, got {_show(raw)}")
+        points = []
+        for i, pair in enumerate(raw):
+            ok = (isinstance(pair, list) and len(pair) == 2
+                  and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                          and math.isfinite(v) for v in pair))
+            if not ok or not (-90 <= pair[0] <= 90 and -180 <= pair[1] <= 360):
+                rg._fail("boundary_deg", f"point {i} must be [latitude_deg, longitude_deg] "
+                                         f"with |lat| <= 90, got {_show(pair)}")
+            points.append((float(pair[0]), float(pair[1])))
+        boundary = tuple(points)
+        rg.done()
+
+    nominal = {"rail_elevation_deg": launch.elevation_deg, "rail_azimuth_deg": launch.azimuth_deg,
+               "wind_speed_scale": 1.0, "wind_from_offset_deg": 0.0}
+    uncertainty = _uncertainty(root, SITE_UNCERTAIN, nominal)
+    root.done()
+    return SiteConfig(path, name, lat, lon, elev, launch, atmosphere, wind, boundary, uncertainty)
+
+
+# --------------------------------------------------------------------------------------------
+# defaults, serialisation, hashes
+
+
+def default_rocket_path() -> Path:
+    """The embedded default rocket: the seed thesis's 120 mm test rocket."""
+    return Path(str(resources.files("dispersion") / "data" / "thesis-rocket.toml"))
+
+
+def default_site_path() -> Path:
+    """The embedded default site: Hisar range, Aksaray."""
+    return Path(str(resources.files("dispersion") / "data" / "aksaray.toml"))
+
+
+def to_dict(config) -> dict:
+    """A JSON-ready dict of a config dataclass (paths as strings), for the manifest."""
+    def convert(value):
+        if isinstance(value, Path):
+            return str(value)
+        if isinstance(value, (list, tuple)):
+            return [convert(v) for v in value]
+        if isinstance(value, dict):
+            return {k: convert(v) for k, v in value.items()}
+        return value
+    return convert(dataclasses.asdict(config))
+
+
+def digest(config) -> str:
+    """SHA-256 of a resolved config and the bytes of every file it names.
+
+    Two configs with the same digest fly the same rockets, wherever the files lie: paths are left
+    out and file contents are hashed instead, so moving a run's inputs does not break ``--resume``.
+    """
+    h = hashlib.sha256()
+    files = []
+
+    def walk(value):
+        if isinstance(value, Path):
+            files.append(value)
+            return "<file>"
+        if dataclasses.is_dataclass(value):
+            return {f.name: walk(getattr(value, f.name)) for f in dataclasses.fields(value)
+                    if f.name != "path"}
+        if isinstance(value, (list, tuple)):
+            return [walk(v) for v in value]
+        return value
+
+    h.update(json.dumps(walk(config), sort_keys=True).encode())
+    for f in files:
+        h.update(hashlib.sha256(f.read_bytes()).digest())
+    return h.hexdigest()
