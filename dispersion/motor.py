@@ -609,7 +609,7 @@ def _load_csv(path: Path, name: str | None, propellant_mass_kg: float | None) ->
             first = lineno if first is None else first
             seen_content = True
             continue
-        if not seen_content:
+        if not seen_content and None in values:
             seen_content = True
             continue  # one header line, e.g. "time_s,thrust_n"
         raise ConfigError(
