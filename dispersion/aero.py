@@ -558,7 +558,7 @@ class FleemanDrag:
         return total
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DragTable:
     """A zero-lift drag coefficient tabulated against Mach number.
 
@@ -740,7 +740,9 @@ def load_drag_table(path, column: str | None = None) -> DragTable:
     mach_col, cd_col, alpha_col = 0, 1, None
     width = 2
     rows = lines
-    if not all(_is_number(cell) for cell in head):
+    # A header names its columns; a first line of non-numbers without letters (e.g. decimal
+    # commas, `0,1;0,5`) is a bad data line, reported as such below.
+    if not all(_is_number(cell) for cell in head) and any(re.search("[A-Za-z]", c) for c in head):
         rows = lines[1:]
         names = [re.sub(r"\s+", " ", cell).lower() for cell in head]
         width = len(names)
