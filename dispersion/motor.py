@@ -21,6 +21,8 @@ Three file formats are read, chosen by the file's suffix (case-insensitive):
 In all three, a curve whose first time is after 0 gets an implicit (0 s, 0 N) start point, as the
 RASP format prescribes. A curve should end at 0 N; if its last thrust is not zero it is accepted
 as it is and no point is appended: thrust then drops to zero just after the last time point.
+Times must strictly increase (two points at one time, a vertical step, are rejected: give the
+step a small width) and thrust must be >= 0; a bad point is reported with its file line.
 
 The thrust curve is linear between points. Propellant mass falls in proportion to the impulse
 delivered, m(t) = m_p (1 - I(t) / I_total). Two per-rocket perturbations act on the curve:
@@ -459,7 +461,7 @@ def _load_rasp(path: Path, name: str | None, propellant_mass_kg: float | None) -
         )
     total = m["total_kg"]
     if total < mp:
-        what = "the given `propellant_mass_kg`" if propellant_mass_kg is not None else "its propellant mass"
+        what = "its propellant mass" if propellant_mass_kg is None else "`propellant_mass_kg`"
         raise ConfigError(
             f"{path}: line {m['line']}: header total mass {total!r} kg is less than {what}"
             f" {mp!r} kg; expected total (case + propellant) >= propellant"

@@ -1,4 +1,4 @@
-"""Tests for dispersion.motor: file loading (good and malformed) and the thrust / impulse / mass laws.
+"""Tests for dispersion.motor: loading good and malformed files; thrust, impulse and mass laws.
 
 The motor files under tests/data/motors are copies of shared/data/motors, so the tests run on a
 clean clone anywhere.
@@ -194,6 +194,9 @@ def test_propellant_mass_argument_overrides_header():
     assert m.total_mass_kg == 6.682
     assert load_motor(MOTORS / "rse_motor_example_file.rse", propellant_mass_kg=0.02)\
         .propellant_mass_kg == 0.02
+    # An override above the file's loaded-motor mass is almost surely a unit slip (g for kg).
+    raises_config_error(MOTORS / "AeroTech_M1845NT.eng", "line 1", "total mass 6.682",
+                        "`propellant_mass_kg`", propellant_mass_kg=7.0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -393,14 +396,16 @@ def test_csv_with_header_and_implicit_start(tmp_path):
         ("X 29 100 5 0.05 0.1 Z\n0.2 10\n0.3 -1\n0.5 0\n", ["line 3", "-1", "negative"]),
         ("X 29 100 5 0.05 0.1 Z\n0.2 10\n0.1 5\n0.5 0\n", ["line 3", "0.1", "increasing"]),
         ("X 29 100 5 0.05 0.1 Z\n0.2 10\n0.2 5\n0.5 0\n", ["line 3", "increasing"]),
-        ("X 29 100 5 0.05 0.1 Z\n0.2 10\n0.3 lots\n0.5 0\n", ["line 3", "'0.3 lots'", "two numbers"]),
+        ("X 29 100 5 0.05 0.1 Z\n0.2 10\n0.3 lots\n0.5 0\n",
+         ["line 3", "'0.3 lots'", "two numbers"]),
         ("X 29 100 5 0.05 0.1 Z\n0.2 10 3\n", ["line 2", "'0.2 10 3'"]),
         ("X 29 100 5 0.05 0.1 Z\n0.2 nan\n0.5 0\n", ["line 2"]),
         ("X 29 100 5 0.05 0.1 Z\n-0.1 5\n0.5 0\n", ["line 2", "negative"]),
         ("X 29 abc 5 0.05 0.1 Z\n0.2 10\n0.5 0\n", ["line 1", "length_mm", "'abc'"]),
         ("X 29 100 5 -0.05 0.1 Z\n0.2 10\n0.5 0\n", ["line 1", "propellant_kg"]),
         ("X 29 100 5 0.05 0.01 Z\n0.2 10\n0.5 0\n", ["line 1", "total mass"]),
-        ("X 29 100 5 0 0.1 Z\n0.2 10\n0.5 0\n", ["line 1", "propellant mass", "propellant_mass_kg"]),
+        ("X 29 100 5 0 0.1 Z\n0.2 10\n0.5 0\n",
+         ["line 1", "propellant mass", "propellant_mass_kg"]),
         ("; no data\nX 29 100 5 0.05 0.1 Z\n", ["line 2", "no thrust data"]),
         ("X 29 100 5 0.05 0.1 Z\n0.2 0\n0.5 0\n", ["line 1", "zero thrust"]),
         ("0.2 10\n0.5 0\nX 29 100 5 0.05 0.1 Z\n0.2 10\n", ["line 3", "header"]),
