@@ -60,12 +60,12 @@ flat-plate law ``Cf = 0.074 Re^-0.2`` and ``S_wet / S_ref = 4 l / d`` (4 x 0.074
 _FIN_FRICTION_COEF = 0.0133 * FLEEMAN_K**0.2
 """0.0133 K^0.2 = 0.0724, i.e. the same turbulent flat-plate law 0.074 Re^-0.2."""
 
-REYNOLDS_MIN = 1.0e3
-"""Floor on the length Reynolds number in the friction terms. [-]
+REYNOLDS_PER_M_MIN = 1.0e3
+"""Floor on the unit Reynolds number rho V / mu in the friction terms. [1/m]
 
 Only a guard: the friction coefficient grows like Re^-0.2 without bound as the speed goes to
 zero (rocket at rest on the rail), and ``0 * inf`` would make the drag force NaN. The floor
-acts below about 0.01 m/s at sea level, where the drag force is nil anyway."""
+acts below about 0.015 m/s at sea level, where the drag force is nil anyway."""
 
 _BLEND_LOW = 0.8
 _BLEND_HIGH = 1.2
@@ -224,8 +224,9 @@ def transonic_weight(x):
     return s * s * (3.0 - 2.0 * s)
 
 
-def _friction(coef: float, reynolds_length):
-    return coef * np.maximum(reynolds_length, REYNOLDS_MIN) ** -0.2
+def _unit_reynolds_factor(reynolds_per_m):
+    # (rho V / mu)^-0.2; times length^-0.2 it is Re_length^-0.2 (one power for both terms).
+    return np.maximum(np.asarray(reynolds_per_m, dtype=float), REYNOLDS_PER_M_MIN) ** -0.2
 
 
 def _body_friction_coef(geometry: FleemanGeometry) -> float:
@@ -261,10 +262,10 @@ def body_friction_cd(reynolds_per_m, geometry: FleemanGeometry):
     ``0.053 K^0.2 = 0.289``, which is the turbulent flat-plate law ``0.074 Re^-0.2`` over the
     wetted area ``4 l / d S_ref``. The Reynolds form follows the viscosity at altitude; the
     published form (:func:`body_friction_cd_published`) silently assumes sea-level viscosity.
-    Reynolds numbers below ``REYNOLDS_MIN`` are raised to it.
+    Unit Reynolds numbers below ``REYNOLDS_PER_M_MIN`` are raised to it.
     """
-    re_l = np.asarray(reynolds_per_m, dtype=float) * geometry.length_m
-    return _friction(_body_friction_coef(geometry), re_l)
+    coef = _body_friction_coef(geometry) * geometry.length_m**-0.2
+    return coef * _unit_reynolds_factor(reynolds_per_m)
 
 
 def fin_friction_cd(reynolds_per_m, geometry: FleemanGeometry):
@@ -290,8 +291,8 @@ def fin_friction_cd(reynolds_per_m, geometry: FleemanGeometry):
     reynolds_per_m = np.asarray(reynolds_per_m, dtype=float)
     if geometry.fin_count == 0:
         return np.zeros_like(reynolds_per_m)
-    re_c = reynolds_per_m * geometry.mean_aerodynamic_chord_m
-    return _friction(_fin_friction_coef(geometry), re_c)
+    coef = _fin_friction_coef(geometry) * geometry.mean_aerodynamic_chord_m**-0.2
+    return coef * _unit_reynolds_factor(reynolds_per_m)
 
 
 def body_friction_cd_published(mach, dynamic_pressure_pa, geometry: FleemanGeometry):
@@ -388,6 +389,8 @@ def _body_wave_coef(geometry: FleemanGeometry) -> float:
 
 def _body_wave(mach, coef: float):
     mach = np.asarray(mach, dtype=float)
+    if not np.any(mach > _BLEND_LOW):
+        return np.zeros_like(mach)
     m = np.maximum(mach, 1.0)
     return transonic_weight(mach) * coef * (1.586 + 1.834 / (m * m))
 
@@ -429,12 +432,16 @@ def _fin_wave_coef(geometry: FleemanGeometry) -> float:
 
 def _fin_wave(mach, cos_sweep: float, coef: float):
     mach_le = np.asarray(mach, dtype=float) * cos_sweep
+    if not (coef and np.any(mach_le > _BLEND_LOW)):
+        return np.zeros_like(mach_le)
     m2 = np.maximum(mach_le, 1.0) ** 2
     g = GAMMA
-    # Rayleigh pitot ratio p0'/p: stagnation pressure behind a normal shock over static.
-    pitot = (0.5 * (g + 1.0) * m2) ** (g / (g - 1.0)) * (
-        (g + 1.0) / (2.0 * g * m2 - (g - 1.0))
-    ) ** (1.0 / (g - 1.0))
+    # Rayleigh pitot ratio p0'/p (stagnation pressure behind a normal shock over static):
+    # a^(gamma/(gamma-1)) b^(1/(gamma-1)); with gamma = 1.4 the exponents are 3.5 and 2.5,
+    # written with sqrt, which is several times faster than general powers.
+    a = 0.5 * (g + 1.0) * m2
+    b = (g + 1.0) / (2.0 * g * m2 - (g - 1.0))
+    pitot = a * a * a * np.sqrt(a) * b * b * np.sqrt(b)
     return transonic_weight(mach_le) * coef * (2.0 / (g * m2)) * (pitot - 1.0)
 
 
@@ -512,7 +519,7 @@ class FleemanDrag:
     """
 
     geometry: FleemanGeometry
-    _friction_terms: tuple = field(init=False, repr=False, compare=False)
+    _friction_coef: float = field(init=False, repr=False, compare=False)
     _base_factor: float = field(init=False, repr=False, compare=False)
     _body_wave_coef: float = field(init=False, repr=False, compare=False)
     _cos_sweep: float = field(init=False, repr=False, compare=False)
@@ -520,11 +527,11 @@ class FleemanDrag:
 
     def __post_init__(self) -> None:
         g = self.geometry
-        friction = [(_body_friction_coef(g), g.length_m)]
+        friction = _body_friction_coef(g) * g.length_m**-0.2
         if g.fin_count > 0:
-            friction.append((_fin_friction_coef(g), g.mean_aerodynamic_chord_m))
+            friction += _fin_friction_coef(g) * g.mean_aerodynamic_chord_m**-0.2
         setattr_ = object.__setattr__
-        setattr_(self, "_friction_terms", tuple(friction))
+        setattr_(self, "_friction_coef", friction)
         setattr_(self, "_base_factor", 1.0 - g.nozzle_exit_area_m2 / g.reference_area_m2)
         setattr_(self, "_body_wave_coef", _body_wave_coef(g))
         setattr_(self, "_cos_sweep", math.cos(g.fin_sweep_rad))
@@ -548,12 +555,10 @@ class FleemanDrag:
             Drag coefficient referenced to S_ref. [-]
         """
         mach = np.asarray(mach, dtype=float)
-        reynolds_per_m = np.asarray(reynolds_per_m, dtype=float)
         total = _base(mach, powered, self._base_factor)
-        total = total + _body_wave(mach, self._body_wave_coef)
-        for coef, length in self._friction_terms:
-            total = total + _friction(coef, reynolds_per_m * length)
-        if self._fin_wave_coef:
+        total = total + self._friction_coef * _unit_reynolds_factor(reynolds_per_m)
+        if np.any(mach > _BLEND_LOW):
+            total = total + _body_wave(mach, self._body_wave_coef)
             total = total + _fin_wave(mach, self._cos_sweep, self._fin_wave_coef)
         return total
 
