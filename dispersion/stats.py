@@ -1,0 +1,873 @@
+"""Run statistics: apogee distribution, containment ellipses, range-boundary probability.
+
+`summarize(run_dir)` reads the run's Parquet dataset (``samples/part-*.parquet``) file by file and
+batch by batch, reading only the columns it needs, so a run larger than memory works: means and
+covariances are accumulated by the pairwise update of Chan, Golub & LeVeque (1979), then a second
+pass computes each rocket's Mahalanobis distance. What is held in memory is at most a few floats per
+rocket (apogee altitude, distance from the pad, Mahalanobis distance per cloud; for the rank
+correlations one input column at a time).
+
+All numbers are over rockets whose ``status`` is ``ok`` and whose point in the cloud is finite (a
+scenario that does not exist, e.g. ``drogue`` for a one-parachute rocket, has NaN columns and so
+no point).
+
+Definitions (also stated in the report)
+---------------------------------------
+containment ellipse (p = 0.50, 0.90, 0.95, 0.99)
+    The sample covariance ellipse around the sample mean, scaled by the p-quantile of the
+    Mahalanobis distance of the points, so that the fraction p of the points lies inside
+    (exactly ``ceil(p N)`` points when no two distances tie; ``containment`` is the measured
+    fraction, which is p up to 1/N). It holds its fraction whatever the cloud's shape; for a
+    Gaussian cloud it tends to the chi-square (2 dof) ellipse.
+three-sigma ellipse
+    Semi-axes 3 sqrt(eigenvalue) of the sample covariance, the convention of FAA 14 CFR 101.29
+    ("within three standard deviations of the mean impact point"). In two dimensions it holds
+    1 - exp(-9/2) = 98.9 % of a Gaussian cloud, not 99.7 %; ``containment`` is measured.
+orientation
+    Azimuth of the major axis, degrees clockwise from true north, in [0, 180).
+outside_range
+    Landings outside the site's boundary polygon. The polygon's vertices (lat/lon) are converted to
+    the pad's ENU tangent plane with :mod:`dispersion.geo` and the test is the even-odd crossing
+    rule on (east, north), the frame the landings are computed in. Edges are straight in that plane
+    (close to geodesics near the pad: a 20 km edge differs from a straight line in lat/lon by a few
+    metres). ``upper_95`` is the one-sided 95 % Clopper-Pearson upper bound on the probability
+    (Clopper & Pearson, Biometrika 26, 1934): ``beta.ppf(0.95, k + 1, n - k)``, 1.0 when k = n;
+    about 3 / n when k = 0.
+"""
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+from scipy import stats as _sps
+
+from dispersion import geo
+
+SCENARIOS = ("main", "drogue", "ballistic")
+CONTAINMENT_P = (0.50, 0.90, 0.95, 0.99)
+SUMMARY_VERSION = 1
+_BATCH_ROWS = 65_536
+
+# Streamed (mean/std/min/max) outputs reported besides apogee; percentiles would need them in memory.
+_EXTRA_OUTPUTS = (
+    "rail_exit_speed_mps",
+    "rail_exit_time_s",
+    "burnout_time_s",
+    "burnout_altitude_m",
+    "max_speed_mps",
+    "max_mach",
+    "max_accel_mps2",
+    "max_q_pa",
+    "apogee_time_s",
+) + tuple(f"landing_{s}_{q}" for s in SCENARIOS for q in ("time_s", "speed_mps"))
+
+__all__ = [
+    "summarize",
+    "write_summary",
+    "check",
+    "format_summary",
+    "clopper_pearson_upper",
+    "points_in_polygon",
+    "boundary_enu",
+    "ellipse_outline",
+    "ellipse_block",
+    "sample_points",
+    "load_manifest",
+    "sample_files",
+]
+
+
+# --------------------------------------------------------------------------------------------
+# Reading the run
+
+
+def load_manifest(run_dir):
+    """The run's ``manifest.json`` as a dict ({} when absent)."""
+    path = Path(run_dir) / "manifest.json"
+    if not path.exists():
+        return {}
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def sample_files(run_dir):
+    """Complete chunk files of the run, sorted by name (temporary ``.``/``_`` files skipped)."""
+    samples = Path(run_dir) / "samples"
+    if not samples.is_dir():
+        return []
+    return sorted(
+        p
+        for p in samples.iterdir()
+        if p.suffix == ".parquet" and p.is_file() and not p.name.startswith((".", "_"))
+    )
+
+
+def _iter_batches(run_dir, columns):
+    """Yield dicts of numpy arrays (one per requested column) batch by batch over the dataset.
+
+    A column missing from a file comes back as NaN (float) or "" (``status``). ``status`` is an
+    object array of str; every other column float64 (``sample_id`` int64).
+    """
+    for path in sample_files(run_dir):
+        pf = pq.ParquetFile(path)
+        names = set(pf.schema_arrow.names)
+        present = [c for c in columns if c in names]
+        if not present:
+            # still need the row count for NaN-filled columns
+            n = pf.metadata.num_rows
+            if n:
+                yield {c: _missing(c, n) for c in columns}
+            continue
+        for batch in pf.iter_batches(batch_size=_BATCH_ROWS, columns=present):
+            n = batch.num_rows
+            out = {}
+            for c in columns:
+                if c not in names:
+                    out[c] = _missing(c, n)
+                    continue
+                col = batch.column(batch.schema.get_field_index(c))
+                if c == "status":
+                    if pa.types.is_dictionary(col.type):
+                        col = col.dictionary_decode()
+                    out[c] = np.asarray(col.fill_null("").to_numpy(zero_copy_only=False), dtype=object)
+                elif c == "sample_id":
+                    out[c] = col.to_numpy(zero_copy_only=False)
+                else:
+                    out[c] = np.asarray(
+                        pc.cast(col, pa.float64()).fill_null(np.nan).to_numpy(zero_copy_only=False),
+                        dtype=float,
+                    )
+            yield out
+
+
+def _missing(column, n):
+    if column == "status":
+        return np.full(n, "", dtype=object)
+    return np.full(n, np.nan)
+
+
+# --------------------------------------------------------------------------------------------
+# Streaming moments
+
+
+class _Moments:
+    """Running count, mean and co-moment matrix of d-dimensional points (Chan et al. 1979).
+
+    ``add`` takes a block of shape (k, d); the pairwise update keeps full float64 accuracy for any
+    number of blocks (no sum-of-squares cancellation).
+    """
+
+    def __init__(self, d):
+        self.n = 0
+        self.mean = np.zeros(d)
+        self.m2 = np.zeros((d, d))
+        self.min = np.full(d, np.inf)
+        self.max = np.full(d, -np.inf)
+
+    def add(self, x):
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 1:
+            x = x[:, None]
+        nb = x.shape[0]
+        if nb == 0:
+            return
+        mb = x.mean(axis=0)
+        dev = x - mb
+        m2b = dev.T @ dev
+        na = self.n
+        n = na + nb
+        delta = mb - self.mean
+        self.mean = self.mean + delta * (nb / n)
+        self.m2 = self.m2 + m2b + np.outer(delta, delta) * (na * nb / n)
+        self.n = n
+        self.min = np.minimum(self.min, x.min(axis=0))
+        self.max = np.maximum(self.max, x.max(axis=0))
+
+    def cov(self):
+        """Sample covariance (ddof = 1); zeros for fewer than two points."""
+        if self.n < 2:
+            return np.zeros_like(self.m2)
+        return self.m2 / (self.n - 1)
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry
+
+
+def _principal_axes(cov):
+    """Eigen-decomposition of a 2x2 covariance, major axis first.
+
+    Returns ``lam`` (2,) variances along the axes [m^2] and ``vec`` (2, 2) unit axes as columns
+    in (east, north). An eigenvalue below 1e-12 of the largest (or below 1e-12 m^2) is set to
+    exactly 0: a collinear or single-point cloud has a zero axis, and its Mahalanobis distance is
+    then taken in the remaining axes only (pseudo-inverse), never divided by rounding noise.
+    """
+    w, v = np.linalg.eigh(np.asarray(cov, dtype=float))
+    lam = np.clip(w[::-1], 0.0, None)
+    vec = v[:, ::-1]
+    tol = max(1e-12 * lam[0], 1e-12)
+    lam = np.where(lam <= tol, 0.0, lam)
+    return lam, vec
+
+
+def _azimuth_deg(vec):
+    """Azimuth of the axis (east, north), clockwise from north, folded into [0, 180)."""
+    az = math.degrees(math.atan2(vec[0], vec[1])) % 180.0
+    return 0.0 if az >= 180.0 else az
+
+
+def _mahalanobis2(east, north, mean, lam, vec):
+    """Squared Mahalanobis distance of points (shape (k,)) with a pseudo-inverse covariance."""
+    de = east - mean[0]
+    dn = north - mean[1]
+    d2 = np.zeros_like(de)
+    for i in range(2):
+        if lam[i] > 0:
+            t = de * vec[0, i] + dn * vec[1, i]
+            d2 += t * t / lam[i]
+    return d2
+
+
+def ellipse_outline(center_east_m, center_north_m, semi_major_m, semi_minor_m, orientation_deg, n=72):
+    """Vertices of an ellipse, counterclockwise seen from above, closed (first == last).
+
+    Parameters
+    ----------
+    center_east_m, center_north_m : float
+        Centre, metres east and north of the pad. [m]
+    semi_major_m, semi_minor_m : float
+        Semi-axes. [m]
+    orientation_deg : float
+        Azimuth of the major axis, clockwise from north. [deg]
+    n : int
+        Number of distinct vertices.
+
+    Returns
+    -------
+    east, north : ndarray, shape (n + 1,)
+    """
+    th = math.radians(orientation_deg)
+    u = np.array([math.sin(th), math.cos(th)])  # major axis (east, north)
+    w = np.array([-math.cos(th), math.sin(th)])  # minor axis, u x w = +1 -> counterclockwise
+    t = np.linspace(0.0, 2.0 * np.pi, n + 1)
+    t[-1] = 0.0  # close exactly
+    east = center_east_m + semi_major_m * np.cos(t) * u[0] + semi_minor_m * np.sin(t) * w[0]
+    north = center_north_m + semi_major_m * np.cos(t) * u[1] + semi_minor_m * np.sin(t) * w[1]
+    return east, north
+
+
+def points_in_polygon(x, y, poly_x, poly_y):
+    """Even-odd (crossing-number) point-in-polygon test, vectorised over points.
+
+    Parameters
+    ----------
+    x, y : ndarray, shape (N,)
+        Points (e.g. east, north). [m]
+    poly_x, poly_y : array_like, shape (V,)
+        Polygon vertices in order, closed implicitly (a repeated first vertex is harmless).
+
+    Returns
+    -------
+    inside : ndarray of bool, shape (N,)
+        Points exactly on an edge may fall either side (half-open rule); NaN points are outside.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    px = np.asarray(poly_x, dtype=float)
+    py = np.asarray(poly_y, dtype=float)
+    inside = np.zeros(x.shape, dtype=bool)
+    nv = px.size
+    for i in range(nv):
+        x1, y1 = px[i], py[i]
+        x2, y2 = px[(i + 1) % nv], py[(i + 1) % nv]
+        if y1 == y2:
+            continue  # a horizontal edge is never crossed by a horizontal ray under the half-open rule
+        crosses = (y1 > y) != (y2 > y)
+        x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+        inside ^= crosses & (x < x_at)
+    return inside
+
+
+def boundary_enu(site_config):
+    """The site's range boundary in the pad's ENU plane, or None when the site has none.
+
+    Parameters
+    ----------
+    site_config : dict
+        ``manifest["site"]["config"]``: latitude_deg, longitude_deg, elevation_m, boundary_deg
+        ([[lat, lon], ...], closed implicitly).
+
+    Returns
+    -------
+    (east, north) : tuple of ndarray, shape (V,), or None
+        Vertices projected on the tangent plane at the pad. [m]
+    """
+    boundary = (site_config or {}).get("boundary_deg")
+    if not boundary:
+        return None
+    pts = np.asarray(boundary, dtype=float).reshape(-1, 2)
+    lat0, lon0, h0 = _pad(site_config)
+    east, north, _ = geo.geodetic_to_enu(pts[:, 0], pts[:, 1], h0, lat0, lon0, h0)
+    return np.asarray(east), np.asarray(north)
+
+
+def _pad(site_config):
+    return (
+        float(site_config.get("latitude_deg", 0.0)),
+        float(site_config.get("longitude_deg", 0.0)),
+        float(site_config.get("elevation_m", 0.0)),
+    )
+
+
+def clopper_pearson_upper(k, n, confidence=0.95):
+    """One-sided Clopper-Pearson upper confidence bound on a binomial probability.
+
+    Parameters
+    ----------
+    k : int
+        Number of hits (e.g. landings outside the range).
+    n : int
+        Number of trials.
+    confidence : float
+        One-sided confidence level.
+
+    Returns
+    -------
+    float
+        ``beta.ppf(confidence, k + 1, n - k)``; 1.0 when k >= n (and when n = 0: no information).
+        For k = 0 this is 1 - (1 - confidence)^(1/n), about 3/n at 95 % (the "rule of three").
+
+    Notes
+    -----
+    Clopper, C. J. & Pearson, E. S. (1934), "The use of confidence or fiducial limits illustrated
+    in the case of the binomial", Biometrika 26(4), 404-413.
+    """
+    k = int(k)
+    n = int(n)
+    if n <= 0 or k >= n:
+        return 1.0
+    return float(_sps.beta.ppf(confidence, k + 1, n - k))
+
+
+# --------------------------------------------------------------------------------------------
+# Statistics
+
+
+def _quantiles(values):
+    """mean, std (ddof 1), min, p01 ... p99, max of a 1-D array; all None when empty."""
+    keys = ("mean", "std", "min", "p01", "p05", "p50", "p95", "p99", "max")
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        return {k: None for k in keys}
+    q = np.percentile(v, [1, 5, 50, 95, 99])
+    return {
+        "mean": float(v.mean()),
+        "std": float(v.std(ddof=1)) if v.size > 1 else None,
+        "min": float(v.min()),
+        "p01": float(q[0]),
+        "p05": float(q[1]),
+        "p50": float(q[2]),
+        "p95": float(q[3]),
+        "p99": float(q[4]),
+        "max": float(v.max()),
+    }
+
+
+def ellipse_block(moments, d2, site_config):
+    """Containment and three-sigma ellipses of one 2-D cloud.
+
+    Parameters
+    ----------
+    moments : _Moments
+        Streamed count, mean and co-moments of the cloud (east, north). [m]
+    d2 : ndarray, shape (n,)
+        Squared Mahalanobis distance of every point (from :func:`_mahalanobis2`).
+    site_config : dict
+        For the centre's latitude and longitude.
+
+    Returns
+    -------
+    dict
+        n, centre (ENU and lat/lon), std, covariance, ``ellipses`` (p = 0.50 ... 0.99) and
+        ``three_sigma``; with n = 0, only n and empty ellipses.
+    """
+    n = int(moments.n)
+    if n == 0:
+        return {"n": 0, "ellipses": [], "three_sigma": None}
+    cov = moments.cov()
+    lam, vec = _principal_axes(cov)
+    mean = moments.mean
+    lat0, lon0, h0 = _pad(site_config)
+    clat, clon, _ = geo.enu_to_geodetic(mean[0], mean[1], 0.0, lat0, lon0, h0)
+    orient = _azimuth_deg(vec[:, 0]) if lam[0] > 0 else 0.0
+    centre = {
+        "center_east_m": float(mean[0]),
+        "center_north_m": float(mean[1]),
+        "center_lat_deg": float(clat),
+        "center_lon_deg": float(clon),
+    }
+    d2s = np.sort(np.asarray(d2, dtype=float))
+    ellipses = []
+    for p in CONTAINMENT_P:
+        m = max(1, math.ceil(p * n - 1e-9))  # smallest count with count / n >= p
+        k2 = d2s[m - 1]
+        inside = int(np.searchsorted(d2s, k2, side="right"))
+        k = math.sqrt(k2)
+        ellipses.append(
+            {
+                "p": p,
+                **centre,
+                "semi_major_m": float(k * math.sqrt(lam[0])),
+                "semi_minor_m": float(k * math.sqrt(lam[1])),
+                "orientation_deg": orient,
+                "containment": inside / n,
+                "mahalanobis_radius": k,
+            }
+        )
+    inside3 = int(np.searchsorted(d2s, 9.0, side="right"))
+    three = {
+        **centre,
+        "semi_major_m": float(3.0 * math.sqrt(lam[0])),
+        "semi_minor_m": float(3.0 * math.sqrt(lam[1])),
+        "orientation_deg": orient,
+        "containment": inside3 / n,
+    }
+    return {
+        "n": n,
+        **centre,
+        "std_east_m": float(math.sqrt(max(cov[0, 0], 0.0))),
+        "std_north_m": float(math.sqrt(max(cov[1, 1], 0.0))),
+        "covariance_m2": [[float(cov[0, 0]), float(cov[0, 1])], [float(cov[1, 0]), float(cov[1, 1])]],
+        "ellipses": ellipses,
+        "three_sigma": three,
+    }
+
+
+def _clouds():
+    """Name -> (east column, north column) of every 2-D cloud summarised."""
+    c = {f"landing_{s}": (f"landing_{s}_east_m", f"landing_{s}_north_m") for s in SCENARIOS}
+    c["apogee"] = ("apogee_east_m", "apogee_north_m")
+    c["main_deploy"] = ("main_deploy_east_m", "main_deploy_north_m")
+    return c
+
+
+def _spearman(x, y_rank):
+    """Spearman rho of x against pre-ranked y (same length); None when undefined (constant)."""
+    if x.size < 3:
+        return None
+    xr = _sps.rankdata(x)
+    sx = xr.std()
+    sy = y_rank.std()
+    if sx == 0 or sy == 0:
+        return None
+    rho = float(np.mean((xr - xr.mean()) * (y_rank - y_rank.mean())) / (sx * sy))
+    return max(-1.0, min(1.0, rho))
+
+
+def summarize(run_dir):
+    """Statistics of a run, in the ``summary.json`` shape of SPEC 3.4 (plus additions).
+
+    Parameters
+    ----------
+    run_dir : path-like
+        Run directory with ``manifest.json`` and ``samples/part-*.parquet``.
+
+    Returns
+    -------
+    dict
+        JSON-ready (no NaN: undefined values are None). Keys: run_id, samples, rows, status_counts,
+        apogee_altitude_m, landing {main, drogue, ballistic}, apogee_position, main_deploy,
+        outputs (streamed mean/std/min/max of other outputs), sensitivity (Spearman rho of each
+        perturbed input against apogee altitude and each scenario's landing distance from the pad),
+        range (boundary in use), scenarios, rocket/site names, nominal, notes.
+    """
+    run_dir = Path(run_dir)
+    manifest = load_manifest(run_dir)
+    site_cfg = (manifest.get("site") or {}).get("config") or {}
+    rocket_cfg = (manifest.get("rocket") or {}).get("config") or {}
+    clouds = _clouds()
+    bnd = boundary_enu(site_cfg)
+
+    # ---- pass 1: counts, moments, apogee and distance values, outside counts ---------------
+    cols = ["status", "apogee_altitude_m"] + [c for pair in clouds.values() for c in pair]
+    cols += [c for c in _EXTRA_OUTPUTS if c not in cols]
+    status_counts = {}
+    rows = 0
+    ok_masks = []
+    apogee_vals, apogee_mask = [], []
+    moments = {name: _Moments(2) for name in clouds}
+    extra = {c: _Moments(1) for c in _EXTRA_OUTPUTS}
+    dist_vals = {s: [] for s in SCENARIOS}
+    dist_mask = {s: [] for s in SCENARIOS}
+    outside = {s: 0 for s in SCENARIOS}
+    for b in _iter_batches(run_dir, cols):
+        st = b["status"]
+        rows += st.size
+        labels, counts = np.unique(st.astype(str), return_counts=True)
+        for lab, cnt in zip(labels, counts):
+            status_counts[lab] = status_counts.get(lab, 0) + int(cnt)
+        ok = st == "ok"
+        ok_masks.append(ok)
+        a = b["apogee_altitude_m"]
+        m = ok & np.isfinite(a)
+        apogee_vals.append(a[m])
+        apogee_mask.append(m)
+        for name, (ce, cn) in clouds.items():
+            e, n = b[ce], b[cn]
+            m = ok & np.isfinite(e) & np.isfinite(n)
+            moments[name].add(np.column_stack([e[m], n[m]]))
+            if name.startswith("landing_"):
+                s = name[len("landing_"):]
+                dist_vals[s].append(np.hypot(e[m], n[m]))
+                dist_mask[s].append(m)
+                if bnd is not None:
+                    outside[s] += int(np.count_nonzero(~points_in_polygon(e[m], n[m], *bnd)))
+        for c in _EXTRA_OUTPUTS:
+            v = b[c]
+            extra[c].add(v[ok & np.isfinite(v)])
+
+    def cat(parts, dtype=float):
+        return np.concatenate(parts) if parts else np.zeros(0, dtype=dtype)
+
+    ok_all = cat(ok_masks, bool)
+    apogee = cat(apogee_vals)
+    apogee_m = cat(apogee_mask, bool)
+    dists = {s: cat(dist_vals[s]) for s in SCENARIOS}
+    dmask = {s: cat(dist_mask[s], bool) for s in SCENARIOS}
+    del ok_masks, apogee_vals, dist_vals
+
+    # ---- pass 2: Mahalanobis distances against the final means and covariances --------------
+    axes = {}
+    for name, mo in moments.items():
+        if mo.n:
+            lam, vec = _principal_axes(mo.cov())
+            axes[name] = (mo.mean.copy(), lam, vec)
+    d2 = {name: [] for name in axes}
+    if axes:
+        cols2 = ["status"] + [c for name in axes for c in clouds[name]]
+        for b in _iter_batches(run_dir, cols2):
+            ok = b["status"] == "ok"
+            for name, (mean, lam, vec) in axes.items():
+                ce, cn = clouds[name]
+                e, n = b[ce], b[cn]
+                m = ok & np.isfinite(e) & np.isfinite(n)
+                d2[name].append(_mahalanobis2(e[m], n[m], mean, lam, vec))
+
+    blocks = {
+        name: ellipse_block(moments[name], cat(d2.get(name, [])), site_cfg) for name in clouds
+    }
+
+    manifest_scen = manifest.get("scenarios")
+    scenarios = list(manifest_scen) if manifest_scen else [s for s in SCENARIOS if moments[f"landing_{s}"].n]
+
+    landing = {}
+    for s in SCENARIOS:
+        blk = dict(blocks[f"landing_{s}"])
+        blk["available"] = s in scenarios
+        n = blk["n"]
+        d = dists[s]
+        if n:
+            q = np.percentile(d, [50, 95, 99])
+            blk["distance_from_pad_m"] = {
+                "p50": float(q[0]),
+                "p95": float(q[1]),
+                "p99": float(q[2]),
+                "max": float(d.max()),
+                "mean": float(d.mean()),
+            }
+        else:
+            blk["distance_from_pad_m"] = None
+            blk["note"] = (
+                "no ok rocket has a landing in this scenario"
+                if s in scenarios
+                else "scenario not flown by this rocket"
+            )
+        if bnd is None or n == 0:
+            blk["outside_range"] = None
+        else:
+            k = outside[s]
+            blk["outside_range"] = {
+                "count": k,
+                "n": n,
+                "probability": k / n,
+                "upper_95": clopper_pearson_upper(k, n),
+            }
+        for q_name in ("time_s", "speed_mps"):
+            blk[f"landing_{q_name}"] = _moment_stats(extra[f"landing_{s}_{q_name}"])
+        landing[s] = blk
+
+    # ---- sensitivity: one input column in memory at a time ----------------------------------
+    inputs = [str(u) for u in (manifest.get("uncertainty") or [])]
+    targets = {"apogee_altitude_m": (apogee_m, apogee)}
+    for s in SCENARIOS:
+        if landing[s]["n"]:
+            targets[f"landing_{s}_distance_m"] = (dmask[s], dists[s])
+    target_ranks = {t: _sps.rankdata(v) if v.size else v for t, (m, v) in targets.items()}
+    rho = {t: {} for t in targets}
+    for inp in inputs:
+        x_all = cat([b[inp] for b in _iter_batches(run_dir, [inp])])
+        if x_all.size != ok_all.size:  # dataset changed under us, or the column is missing
+            x_all = np.full(ok_all.size, np.nan)
+        for t, (m, v) in targets.items():
+            x = x_all[m]
+            fin = np.isfinite(x)
+            if fin.all():
+                rho[t][inp] = _spearman(x, target_ranks[t])
+            else:
+                rho[t][inp] = _spearman(x[fin], _sps.rankdata(v[fin]))
+        del x_all
+
+    notes = []
+    n_samples = manifest.get("samples")
+    if n_samples is not None and rows != n_samples:
+        notes.append(f"incomplete run: {rows} of {n_samples} rockets found in samples/")
+    not_ok = {k: v for k, v in status_counts.items() if k != "ok"}
+    if not_ok:
+        notes.append(
+            "rockets without status ok are excluded from every statistic: "
+            + ", ".join(f"{k} {v}" for k, v in sorted(not_ok.items()))
+        )
+    if bnd is None:
+        notes.append("site has no range boundary (boundary_deg): outside_range not computed")
+
+    summary = {
+        "summary_version": SUMMARY_VERSION,
+        "run_id": manifest.get("run_id"),
+        "samples": n_samples if n_samples is not None else rows,
+        "rows": rows,
+        "status_counts": dict(sorted(status_counts.items(), key=lambda kv: (kv[0] != "ok", kv[0]))),
+        "apogee_altitude_m": _quantiles(apogee),
+        "landing": landing,
+        "apogee_position": blocks["apogee"],
+        "main_deploy": blocks["main_deploy"],
+        "outputs": {c: _moment_stats(extra[c]) for c in _EXTRA_OUTPUTS if not c.startswith("landing_")},
+        "sensitivity": {"method": "spearman", "inputs": inputs, "rho": rho},
+        "range": {
+            "boundary": bnd is not None,
+            "boundary_deg": site_cfg.get("boundary_deg") if bnd is not None else None,
+            "method": "even-odd point in polygon on the pad's ENU tangent plane",
+        },
+        "scenarios": scenarios,
+        "rocket": {"name": rocket_cfg.get("name")},
+        "site": {
+            k: site_cfg.get(k) for k in ("name", "latitude_deg", "longitude_deg", "elevation_m", "wind")
+        },
+        "nominal": manifest.get("nominal"),
+        "notes": notes,
+    }
+    return _json_clean(summary)
+
+
+def _moment_stats(mo):
+    if mo.n == 0:
+        return {"n": 0, "mean": None, "std": None, "min": None, "max": None}
+    return {
+        "n": int(mo.n),
+        "mean": float(mo.mean[0]),
+        "std": float(math.sqrt(max(mo.cov()[0, 0], 0.0))) if mo.n > 1 else None,
+        "min": float(mo.min[0]),
+        "max": float(mo.max[0]),
+    }
+
+
+def _json_clean(obj):
+    """Recursively turn numpy scalars into Python ones and NaN/inf into None."""
+    if isinstance(obj, dict):
+        return {str(k): _json_clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [_json_clean(v) for v in obj.tolist()]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    return obj
+
+
+def atomic_write_text(path, text):
+    """Write text to path via a temporary file in the same directory and os.replace."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def atomic_write_bytes(path, data):
+    """Binary counterpart of :func:`atomic_write_text`."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def write_summary(run_dir):
+    """Compute the summary and write ``RUN_DIR/summary.json`` atomically; return the dict."""
+    summary = summarize(run_dir)
+    text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
+    atomic_write_text(Path(run_dir) / "summary.json", text)
+    return summary
+
+
+def read_summary(run_dir):
+    """``summary.json`` if present, else a fresh :func:`summarize`."""
+    path = Path(run_dir) / "summary.json"
+    if path.exists():
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    return summarize(run_dir)
+
+
+# --------------------------------------------------------------------------------------------
+# Go / no-go and text
+
+
+def verdict(summary, max_outside=1e-3):
+    """Go / no-go against the range boundary.
+
+    Returns
+    -------
+    (code, lines) : (int, list of str)
+        0 go (every flown scenario's ``upper_95`` <= max_outside), 3 no-go (one line per failing
+        scenario; a flown scenario with no ok landing fails: nothing is known about it), 2 when the
+        site has no boundary.
+    """
+    if not (summary.get("range") or {}).get("boundary"):
+        return 2, ["no range boundary given (site boundary_deg): cannot check go / no-go"]
+    failing, passing = [], []
+    for s in summary.get("scenarios") or []:
+        blk = (summary.get("landing") or {}).get(s) or {}
+        out = blk.get("outside_range")
+        if not blk.get("n") or out is None:
+            failing.append(f"NO-GO {s}: no ok landing in this scenario, nothing to assess")
+            continue
+        line = (
+            f"{s}: {out['count']} of {out['n']} landings outside the range "
+            f"(p = {out['probability']:.2e}, 95 % upper bound {out['upper_95']:.2e}"
+        )
+        if out["upper_95"] > max_outside:
+            failing.append(f"NO-GO {line} > {max_outside:.2e})")
+        else:
+            passing.append(f"go {line} <= {max_outside:.2e})")
+    if not failing and not passing:
+        return 3, ["NO-GO: no scenario to assess"]
+    if failing:
+        return 3, failing
+    return 0, [f"GO: every scenario within P(outside) upper bound {max_outside:.2e}"] + passing
+
+
+def check(run_dir, max_outside=1e-3):
+    """``dispersion check``: 0 go, 3 no-go, 2 no boundary; returns (exit_code, lines).
+
+    Reads ``summary.json`` if present, else summarises the run.
+    """
+    summary = read_summary(run_dir)
+    code, lines = verdict(summary, max_outside)
+    lines = list(lines)
+    for note in summary.get("notes") or []:
+        if note.startswith(("incomplete", "rockets without")):
+            lines.append(f"warning: {note}")
+    return code, lines
+
+
+def _f(x, fmt="{:.0f}", none="n/a"):
+    return none if x is None else fmt.format(x)
+
+
+def format_summary(summary):
+    """Short human-readable text of a summary (``dispersion stats RUN_DIR``)."""
+    out = []
+    counts = ", ".join(f"{k} {v}" for k, v in (summary.get("status_counts") or {}).items())
+    out.append(f"run {summary.get('run_id')}: N = {summary.get('samples')} ({counts or 'no rows'})")
+    ap = summary.get("apogee_altitude_m") or {}
+    out.append(
+        f"apogee AGL: mean {_f(ap.get('mean'))} m, std {_f(ap.get('std'), '{:.1f}')} m, "
+        f"p01 {_f(ap.get('p01'))} m, p99 {_f(ap.get('p99'))} m"
+    )
+    for s in SCENARIOS:
+        blk = (summary.get("landing") or {}).get(s) or {}
+        if not blk.get("n"):
+            out.append(f"{s:9s}: no landings ({blk.get('note', 'n/a')})")
+            continue
+        e95 = next((e for e in blk["ellipses"] if abs(e["p"] - 0.95) < 1e-9), None)
+        t3 = blk["three_sigma"]
+        d = blk["distance_from_pad_m"]
+        line = (
+            f"{s:9s}: n {blk['n']}, p95 ellipse {e95['semi_major_m']:.0f} x {e95['semi_minor_m']:.0f} m"
+            f" @ {e95['orientation_deg']:.0f} deg, 3-sigma {t3['semi_major_m']:.0f} x "
+            f"{t3['semi_minor_m']:.0f} m ({100 * t3['containment']:.1f} % inside), "
+            f"distance p99 {d['p99']:.0f} m"
+        )
+        o = blk.get("outside_range")
+        if o:
+            line += f", outside {o['count']} (p {o['probability']:.2e}, 95 % upper {o['upper_95']:.2e})"
+        out.append(line)
+    for note in summary.get("notes") or []:
+        out.append(f"note: {note}")
+    return "\n".join(out)
+
+
+def sample_points(run_dir, east_col, north_col, max_points, n_valid=None):
+    """A deterministic thinned set of ok, finite points of one cloud, for plotting.
+
+    Parameters
+    ----------
+    run_dir : path-like
+    east_col, north_col : str
+        Columns, e.g. ``landing_main_east_m``, ``landing_main_north_m``.
+    max_points : int
+        At most this many points are returned (every k-th point in dataset order).
+    n_valid : int, optional
+        Number of valid points if known (e.g. the summary's ``n``); counted otherwise.
+
+    Returns
+    -------
+    east, north : ndarray, shape (<= max_points,) [m]
+    """
+    cols = ["status", east_col, north_col]
+    if n_valid is None:
+        n_valid = 0
+        for b in _iter_batches(run_dir, cols):
+            n_valid += int(np.count_nonzero((b["status"] == "ok") & np.isfinite(b[east_col]) & np.isfinite(b[north_col])))
+    if n_valid == 0 or max_points <= 0:
+        return np.zeros(0), np.zeros(0)
+    stride = max(1, math.ceil(n_valid / max_points))
+    es, ns = [], []
+    seen = 0
+    for b in _iter_batches(run_dir, cols):
+        m = (b["status"] == "ok") & np.isfinite(b[east_col]) & np.isfinite(b[north_col])
+        e, n = b[east_col][m], b[north_col][m]
+        idx = np.arange(seen, seen + e.size)
+        pick = idx % stride == 0
+        es.append(e[pick])
+        ns.append(n[pick])
+        seen += e.size
+    east, north = np.concatenate(es), np.concatenate(ns)
+    return east[:max_points], north[:max_points]
