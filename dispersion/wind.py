@@ -97,9 +97,11 @@ def speed_from(east_mps, north_mps):
     """
     east = np.asarray(east_mps, dtype=float)
     north = np.asarray(north_mps, dtype=float)
+    speed = np.hypot(east, north)
     from_deg = np.mod(np.degrees(np.arctan2(-east, -north)), 360.0)
-    # mod can round a tiny negative angle up to exactly 360.0
-    return np.hypot(east, north), np.where(from_deg >= 360.0, 0.0, from_deg)
+    # mod can round a tiny negative angle up to exactly 360.0; calm (atan2 of signed zeros) is 0
+    from_deg = np.where((from_deg >= 360.0) | (speed == 0.0), 0.0, from_deg)
+    return speed, from_deg[()]
 
 
 @dataclass(frozen=True, eq=False)
