@@ -310,7 +310,7 @@ def test_check_exit_codes(tmp_path):
     e = np.zeros(n)
     e[:5] = 50_000.0
     bad = make_run(tmp_path, n=n, landings={"ballistic": (e, np.zeros(n))}, run_id="bad")
-    code, lines = stats.check(bad, max_outside=0.02)
+    code, lines = stats.check(bad, max_outside=0.005)  # 0/1000: 3.0e-3 go; 5/1000: 1.05e-2 no-go
     assert code == 3 and len(lines) == 1 and "ballistic" in lines[0]
 
 
