@@ -248,7 +248,7 @@ def _shifted_bases(anchor_altitude_m, anchor_temperature_k, anchor_pressure_pa, 
         )
     p_base = _base_pressures(t_base, SEA_LEVEL_PRESSURE_PA)
     _, p_here, _ = _layered_state(anchor_altitude_m, t_base, p_base)
-    return t_base, p_base * (anchor_pressure_pa / float(p_here))
+    return _readonly(t_base), _readonly(p_base * (anchor_pressure_pa / float(p_here)))
 
 
 def _readonly(values) -> np.ndarray:
@@ -388,8 +388,9 @@ class Atmosphere:
         if not (np.all(np.isfinite(z)) and np.all(t > 0.0) and np.all(p > 0.0)):
             raise ConfigError(f"{source}: sounding levels must be finite with T > 0 K and p > 0 Pa")
         elevation = float(z[0]) if ground_elevation_m is None else float(ground_elevation_m)
-        partial = cls(elevation, 1.0, 1.0, source, z, t, p)
-        t_ground, p_ground, _ = partial.state(elevation)
+        upper = _shifted_bases(z[-1], t[-1], p[-1], source)
+        lower = _shifted_bases(z[0], t[0], p[0], source)
+        t_ground, p_ground, _ = _profile_state(elevation, upper, lower, z, t, p)
         return cls(elevation, float(t_ground), float(p_ground), source, z, t, p)
 
     def state(self, altitude_msl_m):
@@ -414,16 +415,21 @@ class Atmosphere:
         See :meth:`standard` and :meth:`from_sounding` for the model; ideal gas with
         R = 287.05287 J/(kg K) (USSA 1976).
         """
-        z = np.asarray(altitude_msl_m, dtype=float)
-        t, p, rho = _layered_state(z, *self._upper)
-        levels = self.level_altitude_m
-        if levels.size == 0:
-            return t, p, rho
-        t_low, p_low, _ = _layered_state(z, *self._lower)
-        t_mid = np.interp(z, levels, self.level_temperature_k)
-        p_mid = np.exp(np.interp(z, levels, np.log(self.level_pressure_pa)))
-        below, above = z < levels[0], z > levels[-1]
-        t = np.where(below, t_low, np.where(above, t, t_mid))
-        p = np.where(below, p_low, np.where(above, p, p_mid))
-        rho = p / (GAS_CONSTANT_AIR * t)
-        return t[()], p[()], rho[()]
+        return _profile_state(altitude_msl_m, self._upper, self._lower, self.level_altitude_m,
+                              self.level_temperature_k, self.level_pressure_pa)
+
+
+def _profile_state(altitude_msl_m, upper, lower, levels_m, levels_t_k, levels_p_pa):
+    """(T, p, rho): sounding levels interpolated, shifted standards above and below them."""
+    z = np.asarray(altitude_msl_m, dtype=float)
+    t, p, rho = _layered_state(z, *upper)
+    if levels_m.size == 0:
+        return t, p, rho
+    t_low, p_low, _ = _layered_state(z, *lower)
+    t_mid = np.interp(z, levels_m, levels_t_k)
+    p_mid = np.exp(np.interp(z, levels_m, np.log(levels_p_pa)))
+    below, above = z < levels_m[0], z > levels_m[-1]
+    t = np.where(below, t_low, np.where(above, t, t_mid))
+    p = np.where(below, p_low, np.where(above, p, p_mid))
+    rho = p / (GAS_CONSTANT_AIR * t)
+    return t[()], p[()], rho[()]
