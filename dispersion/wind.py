@@ -33,6 +33,7 @@ __all__ = [
     "WindProfile",
     "components_from",
     "speed_from",
+    "perturb",
     "constant",
     "power_law",
     "load_profile_csv",
@@ -102,6 +103,37 @@ def speed_from(east_mps, north_mps):
     # mod can round a tiny negative angle up to exactly 360.0; calm (atan2 of signed zeros) is 0
     from_deg = np.where((from_deg >= 360.0) | (speed == 0.0), 0.0, from_deg)
     return speed, from_deg[()]
+
+
+def perturb(east_mps, north_mps, speed_scale, from_offset_deg):
+    """Scale a wind's speed and turn its direction, per rocket.
+
+    Parameters
+    ----------
+    east_mps, north_mps : array_like, shape (N,) or scalar
+        Wind components. [m/s]
+    speed_scale : array_like, shape (N,) or scalar
+        Factor on the speed, >= 0. [-]
+    from_offset_deg : array_like, shape (N,) or scalar
+        Added to the from-direction (clockwise seen from above). [deg]
+
+    Returns
+    -------
+    east_mps, north_mps : ndarray, shape (N,)
+        The same as ``components_from(speed * speed_scale, from_deg + from_offset_deg)``
+        for the wind's own speed and direction. [m/s]
+
+    Notes
+    -----
+    A clockwise turn of the from-direction by delta turns the velocity vector clockwise by
+    delta: east' = s (e cos delta + n sin delta), north' = s (n cos delta - e sin delta).
+    """
+    delta = np.radians(np.asarray(from_offset_deg, dtype=float))
+    scale = np.asarray(speed_scale, dtype=float)
+    east = np.asarray(east_mps, dtype=float)
+    north = np.asarray(north_mps, dtype=float)
+    cos_d, sin_d = np.cos(delta), np.sin(delta)
+    return scale * (east * cos_d + north * sin_d), scale * (north * cos_d - east * sin_d)
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,6 +15,7 @@ from dispersion.wind import (
     draw_turbulence,
     load_profile_csv,
     load_wyoming,
+    perturb,
     power_law,
     speed_from,
 )
@@ -45,6 +46,16 @@ def test_speed_from_inverts_components_from():
     np.testing.assert_allclose(d, direction, atol=1e-9)
     assert speed_from(0.0, 0.0)[1] == 0.0
     assert speed_from(*components_from(5.0, -90.0))[1] == pytest.approx(270.0)
+
+
+def test_perturb_scales_and_turns_the_from_direction():
+    speed = np.array([4.0, 4.0, 10.0])
+    direction = np.array([300.0, 0.0, 90.0])
+    scale = np.array([1.5, 1.0, 0.0])
+    offset = np.array([20.0, 90.0, -45.0])
+    got = perturb(*components_from(speed, direction), scale, offset)
+    want = components_from(speed * scale, direction + offset)
+    np.testing.assert_allclose(got, want, atol=1e-12)
 
 
 # --- profiles ---------------------------------------------------------------------------------
