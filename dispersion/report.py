@@ -1,0 +1,550 @@
+"""The range safety report: one self-contained HTML file (``report.html``) plus ``figures/*.png``.
+
+Order (SPEC 3.5): verdict; run facts; nominal flight; apogee histogram; one map per scenario;
+tables of ellipses and distances; sensitivity (rank correlation); assumptions and limits.
+
+The HTML embeds its figures as base64 PNG, loads no script, no font and nothing from the network,
+and prints on A4 (``@media print`` rules). Every string that comes from a user's file is escaped
+with :func:`html.escape`. :func:`write_report` also writes ``landing.kml`` and ``landing.geojson``
+(through :mod:`dispersion.export`) unless ``exports=False``, so that ``dispersion report RUN_DIR``
+is one call.
+"""
+
+import base64
+import html
+import io
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless: the report never needs a display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+
+from dispersion import __version__, export, stats  # noqa: E402
+
+RAIL_EXIT_MIN_MPS = 15.0
+MAP_POINTS = 2000  # scatter points drawn per map (every k-th rocket), keeps rendering fast
+_ELLIPSE_STYLE = {0.5: (":", 1.2), 0.9: ("-.", 1.2), 0.95: ("--", 1.4), 0.99: ("-", 1.6)}
+
+__all__ = ["write_report", "render_figures", "RAIL_EXIT_MIN_MPS"]
+
+
+def _e(x):
+    """Escape any value for HTML text and attributes."""
+    return html.escape("" if x is None else str(x), quote=True)
+
+
+def _num(x, fmt="{:,.0f}", none="n/a"):
+    return none if x is None else fmt.format(x)
+
+
+def _png(fig):
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _nice(x):
+    """A round number (1, 2 or 5 times a power of ten) close to and not above x (x > 0)."""
+    if not x > 0:
+        return 1.0
+    p = 10 ** math.floor(math.log10(x))
+    for m in (5, 2, 1):
+        if m * p <= x:
+            return m * p
+    return p
+
+
+def _km(d):
+    return f"{d / 1000:g} km" if d >= 1000 else f"{d:g} m"
+
+
+# ------------------------------------------------------------------------------- figures
+
+
+def _apogee_figure(values, summary):
+    ap = summary["apogee_altitude_m"]
+    fig, ax = plt.subplots(figsize=(9, 3.6), layout="constrained")
+    if values.size:
+        lo, hi = float(values.min()), float(values.max())
+        bins = 60 if hi > lo else 1
+        ax.hist(values, bins=bins, range=(lo, hi) if hi > lo else (lo - 1, hi + 1), color="#8fb3d9", edgecolor="#4a6f99", linewidth=0.4)
+    ymax = ax.get_ylim()[1]
+    ax.set_ylim(0, ymax * 1.22)
+    marks = [("p01", "p1"), ("p05", "p5"), ("p50", "median"), ("p95", "p95"), ("p99", "p99")]
+    for i, (key, lab) in enumerate(marks):
+        v = ap.get(key)
+        if v is None:
+            continue
+        ax.axvline(v, color="#333333", lw=1.0, ls="--" if key != "p50" else "-")
+        # alternate label heights so neighbouring percentiles never print on top of each other
+        ax.text(v, ymax * (1.16 if i % 2 == 0 else 1.06), f" {lab}\n {v:,.0f} m", fontsize=8,
+                va="top", ha="left", color="#222222")
+    nom = (summary.get("nominal") or {}).get("apogee_altitude_m")
+    if nom is not None:
+        ax.axvline(nom, color="#c0392b", lw=1.5)
+        ax.text(nom, ymax * 0.55, " nominal", color="#c0392b", fontsize=8, rotation=90, va="center")
+    ax.set_xlabel("apogee altitude above the pad [m]")
+    ax.set_ylabel("rockets")
+    ax.set_title(f"Apogee altitude, {int(values.size):,} ok rockets")
+    ax.grid(alpha=0.25)
+    return fig
+
+
+def _outline(ell, n=120):
+    return stats.ellipse_outline(ell["center_east_m"], ell["center_north_m"], ell["semi_major_m"],
+                                 ell["semi_minor_m"], ell["orientation_deg"], n=n)
+
+
+def _square_limits(xs, ys, margin=0.08, min_half=50.0):
+    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    x0, x1, y0, y1 = xs.min(), xs.max(), ys.min(), ys.max()
+    half = max((x1 - x0), (y1 - y0)) / 2 * (1 + margin) + 1e-9
+    half = max(half, min_half)
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    return (cx - half, cx + half), (cy - half, cy + half)
+
+
+def _draw_map(ax, blk, pts, bnd, color, xlim, ylim, title):
+    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+
+    span = xlim[1] - xlim[0]
+    # distance rings around the pad, labelled to the north-east
+    far = math.hypot(max(abs(xlim[0]), abs(xlim[1])), max(abs(ylim[0]), abs(ylim[1])))
+    near = 0.0 if (xlim[0] <= 0 <= xlim[1] and ylim[0] <= 0 <= ylim[1]) else math.hypot(
+        max(xlim[0], 0, -xlim[1]), max(ylim[0], 0, -ylim[1]))
+    step = _nice(max(far - near, span) / 4)
+    t = np.linspace(0, 2 * np.pi, 241)
+    r = step * max(1, math.ceil(near / step))
+    count = 0
+    while r <= far and count < 12:
+        ax.plot(r * np.sin(t), r * np.cos(t), color="#9a9a9a", lw=0.6, ls=(0, (4, 4)), zorder=1)
+        for az in (45, 225):
+            lx, ly = r * math.sin(math.radians(az)), r * math.cos(math.radians(az))
+            if xlim[0] < lx < xlim[1] and ylim[0] < ly < ylim[1]:
+                ax.text(lx, ly, _km(r), fontsize=7, color="#666666", ha="left", va="bottom", zorder=1,
+                        bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.7))
+                break
+        r += step
+        count += 1
+    if bnd is not None:
+        bx, by = np.append(bnd[0], bnd[0][0]), np.append(bnd[1], bnd[1][0])
+        ax.plot(bx, by, color=export.BOUNDARY_COLOR, lw=2.2, zorder=3)
+    if pts[0].size:
+        ax.scatter(pts[0], pts[1], s=3, color=color, alpha=0.35, linewidths=0, zorder=2, rasterized=True)
+    for ell in blk["ellipses"]:
+        ls, lw = _ELLIPSE_STYLE.get(ell["p"], ("-", 1.2))
+        e, n = _outline(ell)
+        ax.plot(e, n, color=color, ls=ls, lw=lw, zorder=4)
+    e, n = _outline(blk["three_sigma"])
+    ax.plot(e, n, color="black", lw=2.0, zorder=5)
+    ax.plot(blk["center_east_m"], blk["center_north_m"], marker="X", ms=9, color="black", mec="white", zorder=6, ls="none")
+    ax.plot(0, 0, marker="^", ms=10, color="#111111", mec="white", zorder=7, ls="none")
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("metres east of the pad")
+    ax.set_ylabel("metres north of the pad")
+    ax.ticklabel_format(style="plain", useOffset=False)
+    ax.tick_params(labelsize=8)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.15)
+    bar = _nice(span / 5)
+    ax.add_artist(AnchoredSizeBar(ax.transData, bar, _km(bar), "lower right", pad=0.5, sep=4, frameon=True,
+                                  size_vertical=span / 250, fontproperties={"size": 8}))
+    ax.annotate("N", xy=(0.06, 0.96), xytext=(0.06, 0.80), xycoords="axes fraction", ha="center", va="center",
+                fontsize=11, fontweight="bold", arrowprops=dict(arrowstyle="-|>", lw=1.5, color="black"),
+                bbox=dict(boxstyle="circle,pad=0.2", fc="white", ec="none", alpha=0.8))
+
+
+def _map_figure(s, blk, pts, bnd):
+    color = export.SCENARIO_COLORS.get(s, "#555555")
+    t3 = blk["three_sigma"]
+    e99 = blk["ellipses"][-1]
+    o3, o99 = _outline(t3), _outline(e99)
+    # close-up: the 99 % and 3-sigma ellipses (and the pad when it is near them)
+    xs = np.concatenate([o3[0], o99[0], [blk["center_east_m"]]])
+    ys = np.concatenate([o3[1], o99[1], [blk["center_north_m"]]])
+    xl, yl = _square_limits(xs, ys, margin=0.25)
+    half = (xl[1] - xl[0]) / 2
+    if math.hypot(blk["center_east_m"], blk["center_north_m"]) < 2.5 * half:
+        xl, yl = _square_limits(np.append(xs, 0), np.append(ys, 0), margin=0.2)
+    # range view: boundary, pad, every plotted landing and the 3-sigma ellipse
+    rx = [xs, [0.0], pts[0]]
+    ry = [ys, [0.0], pts[1]]
+    if bnd is not None:
+        rx.append(bnd[0])
+        ry.append(bnd[1])
+    rxl, ryl = _square_limits(np.concatenate(rx), np.concatenate(ry), margin=0.08)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 6.1))
+    _draw_map(axes[0], blk, pts, bnd, color, rxl, ryl, "Range view" + (" (boundary in black)" if bnd is not None else ""))
+    _draw_map(axes[1], blk, pts, bnd, color, xl, yl, "Close-up on the ellipses")
+    handles = [
+        Line2D([], [], ls="none", marker="o", ms=4, color=color, alpha=0.6, label=f"landings ({pts[0].size:,} of {blk['n']:,} shown)"),
+        *[Line2D([], [], color=color, ls=_ELLIPSE_STYLE[p][0], lw=_ELLIPSE_STYLE[p][1], label=f"{int(p * 100)} % containment") for p in (0.5, 0.9, 0.95, 0.99)],
+        Line2D([], [], color="black", lw=2.0, label="3-sigma ellipse"),
+        Line2D([], [], ls="none", marker="X", ms=8, color="black", label="mean landing point"),
+        Line2D([], [], ls="none", marker="^", ms=8, color="#111111", label="pad"),
+    ]
+    if bnd is not None:
+        handles.append(Line2D([], [], color=export.BOUNDARY_COLOR, lw=2.2, label="range boundary"))
+    handles.append(Line2D([], [], color="#9a9a9a", lw=0.8, ls=(0, (4, 4)), label="distance from pad"))
+    fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=8, frameon=False)
+    fig.suptitle(f"Landing: {export.SCENARIO_LABELS.get(s, s)}", fontsize=12, fontweight="bold")
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.90, bottom=0.20, wspace=0.28)
+    return fig
+
+
+def _apogee_values(run_dir):
+    vals = []
+    for b in stats._iter_batches(run_dir, ["status", "apogee_altitude_m"]):
+        a = b["apogee_altitude_m"]
+        vals.append(a[(b["status"] == "ok") & np.isfinite(a)])
+    return np.concatenate(vals) if vals else np.zeros(0)
+
+
+def render_figures(run_dir, summary):
+    """Render the report's figures; write ``figures/*.png`` and return {name: png bytes}.
+
+    Names: ``apogee_histogram`` and ``landing_<scenario>`` for every flown scenario with landings.
+    At most :data:`MAP_POINTS` landing points are drawn per map (every k-th rocket).
+    """
+    run_dir = Path(run_dir)
+    manifest = stats.load_manifest(run_dir)
+    site = (manifest.get("site") or {}).get("config") or {}
+    bnd = stats.boundary_enu(site)
+    figs = {"apogee_histogram": _png(_apogee_figure(_apogee_values(run_dir), summary))}
+    for s in summary.get("scenarios") or []:
+        blk = summary["landing"].get(s) or {}
+        if not blk.get("n"):
+            continue
+        pts = stats.sample_points(run_dir, f"landing_{s}_east_m", f"landing_{s}_north_m", MAP_POINTS, n_valid=blk["n"])
+        figs[f"landing_{s}"] = _png(_map_figure(s, blk, pts, bnd))
+    for name, data in figs.items():
+        stats.atomic_write_bytes(run_dir / "figures" / f"{name}.png", data)
+    return figs
+
+
+# ---------------------------------------------------------------------------------- HTML
+
+_CSS = """
+body { font-family: "DejaVu Sans", "Helvetica Neue", Arial, sans-serif; font-size: 10.5pt; color: #111;
+       max-width: 1000px; margin: 1.5em auto; padding: 0 1em; line-height: 1.4; }
+h1 { font-size: 17pt; margin: 0 0 0.3em 0; }
+h2 { font-size: 13pt; border-bottom: 2px solid #333; padding-bottom: 2px; margin-top: 1.6em; }
+h3 { font-size: 11.5pt; margin: 1.2em 0 0.4em 0; }
+.verdict { font-size: 14pt; font-weight: bold; padding: 0.6em 0.9em; border: 3px solid; margin: 0.8em 0; }
+.verdict small { display: block; font-size: 9.5pt; font-weight: normal; margin-top: 0.3em; }
+.go { color: #0b5d1e; border-color: #0b5d1e; background: #e6f4ea; }
+.nogo { color: #8b0000; border-color: #8b0000; background: #fdecea; }
+.noboundary { color: #6b4e00; border-color: #b08900; background: #fff8e1; }
+.warn { color: #8b0000; font-weight: bold; }
+.notes { background: #fff8e1; border-left: 4px solid #b08900; padding: 0.4em 0.8em; margin: 0.6em 0; }
+table { border-collapse: collapse; margin: 0.4em 0 0.8em 0; font-size: 9.5pt; }
+th, td { border: 1px solid #bbb; padding: 2px 7px; text-align: right; vertical-align: top; }
+th { background: #eee; }
+td.l, th.l { text-align: left; }
+table.facts td:first-child { text-align: left; font-weight: bold; background: #f6f6f6; }
+table.facts td { text-align: left; }
+.grid { display: flex; flex-wrap: wrap; gap: 1.2em; }
+.bar { display: inline-block; height: 0.7em; vertical-align: middle; }
+.bar.pos { background: #c0392b; } .bar.neg { background: #2e6db4; }
+figure { margin: 0.5em 0; }
+figure img { width: 100%; height: auto; border: 1px solid #ddd; }
+figcaption { font-size: 9pt; color: #444; }
+.mono { font-family: "DejaVu Sans Mono", monospace; font-size: 9pt; word-break: break-all; }
+@media print {
+  @page { size: A4; margin: 14mm 12mm; }
+  body { max-width: none; margin: 0; padding: 0; font-size: 9.5pt; }
+  h2 { page-break-after: avoid; break-after: avoid; }
+  h3 { page-break-after: avoid; break-after: avoid; }
+  figure, table, .verdict, .scenario-head { page-break-inside: avoid; break-inside: avoid; }
+  .scenario { page-break-before: always; break-before: page; }
+  .verdict, .go, .nogo, .noboundary, th, .bar { -webkit-print-color-adjust: exact; print-color-adjust: exact; }
+}
+"""
+
+
+def _img(name, png, alt):
+    b64 = base64.b64encode(png).decode("ascii")
+    return f'<img src="data:image/png;base64,{b64}" alt="{_e(alt)}" id="fig-{_e(name)}">'
+
+
+def _facts_table(rows):
+    body = "".join(f"<tr><td>{_e(k)}</td><td>{v}</td></tr>" for k, v in rows)
+    return f'<table class="facts">{body}</table>'
+
+
+def _verdict_html(summary, max_outside):
+    code, lines = stats.verdict(summary, max_outside)
+    crit = (f"Criterion: in every scenario, the one-sided 95 % upper confidence bound on the probability "
+            f"of landing outside the range boundary must not exceed {max_outside:.1e}.")
+    detail = "<br>".join(_e(x) for x in lines)
+    if code == 0:
+        return f'<div class="verdict go">GO: landing outside the range boundary is demonstrated unlikely<small>{_e(crit)}<br>{detail}</small></div>'
+    if code == 2:
+        return ('<div class="verdict noboundary">NO VERDICT: no range boundary given<small>The site file has no '
+                "<code>[range] boundary_deg</code>: the probability of landing outside the range was not computed. "
+                "Judge the maps and distances below against the range by hand.</small></div>")
+    return f'<div class="verdict nogo">NO-GO: landing outside the range boundary is not shown unlikely enough<small>{_e(crit)}<br>{detail}</small></div>'
+
+
+def _ellipse_table(blk, with_latlon=True):
+    head = ("<tr><th>ellipse</th><th>fraction inside</th><th>semi-major [m]</th><th>semi-minor [m]</th>"
+            "<th>major axis azimuth [deg]</th><th>centre E [m]</th><th>centre N [m]</th>"
+            + ("<th>centre lat [deg]</th><th>centre lon [deg]</th>" if with_latlon else "") + "</tr>")
+    rows = []
+    entries = [(f"{int(round(e['p'] * 100))} % containment", e) for e in blk["ellipses"]]
+    if blk.get("three_sigma"):
+        entries.append(("3-sigma", blk["three_sigma"]))
+    for label, e in entries:
+        ll = (f"<td>{_num(e.get('center_lat_deg'), '{:.6f}')}</td><td>{_num(e.get('center_lon_deg'), '{:.6f}')}</td>"
+              if with_latlon else "")
+        rows.append(
+            f"<tr><td class='l'>{label}</td><td>{100 * e['containment']:.2f} %</td>"
+            f"<td>{_num(e['semi_major_m'])}</td><td>{_num(e['semi_minor_m'])}</td><td>{e['orientation_deg']:.1f}</td>"
+            f"<td>{_num(e['center_east_m'])}</td><td>{_num(e['center_north_m'])}</td>{ll}</tr>"
+        )
+    return f"<table>{head}{''.join(rows)}</table>"
+
+
+def _scenario_html(s, blk, figs, max_outside):
+    label = export.SCENARIO_LABELS.get(s, s)
+    out = [f'<section class="scenario"><h3 class="scenario-head">Landing: {_e(label)}</h3>']
+    if not blk.get("n"):
+        out.append(f"<p class='warn'>No ok rocket has a landing in this scenario ({_e(blk.get('note'))}).</p></section>")
+        return "".join(out)
+    png = figs.get(f"landing_{s}")
+    if png is not None:
+        out.append(
+            f"<figure>{_img(f'landing_{s}', png, f'map of {label} landings')}<figcaption>Left: the whole range; right: close-up. "
+            "Points are simulated landings (every k-th rocket when there are many); coloured lines are the containment "
+            "ellipses, black the 3-sigma ellipse, X the mean landing point, triangle the pad. Axes in metres east and "
+            "north of the pad, equal scale.</figcaption></figure>"
+        )
+    d = blk["distance_from_pad_m"]
+    o = blk.get("outside_range")
+    spd = blk.get("landing_speed_mps") or {}
+    tm = blk.get("landing_time_s") or {}
+    out.append('<div class="grid"><div>')
+    out.append(
+        "<table><tr><th class='l'>distance from pad</th><th>p50</th><th>p95</th><th>p99</th><th>max</th></tr>"
+        f"<tr><td class='l'>[m]</td><td>{_num(d['p50'])}</td><td>{_num(d['p95'])}</td><td>{_num(d['p99'])}</td>"
+        f"<td>{_num(d['max'])}</td></tr></table>"
+    )
+    out.append("</div><div>")
+    if o:
+        flag = " class='warn'" if o["upper_95"] > max_outside else ""
+        out.append(
+            "<table><tr><th class='l'>outside range</th><th>count</th><th>of</th><th>probability</th><th>95 % upper bound</th></tr>"
+            f"<tr><td class='l'>landings</td><td>{o['count']:,}</td><td>{o['n']:,}</td><td>{o['probability']:.2e}</td>"
+            f"<td{flag}>{o['upper_95']:.2e}</td></tr></table>"
+        )
+    else:
+        out.append("<p>Outside-range probability: not computed (no range boundary).</p>")
+    out.append("</div><div>")
+    out.append(
+        "<table><tr><th class='l'>at landing</th><th>mean</th><th>max</th></tr>"
+        f"<tr><td class='l'>speed [m/s]</td><td>{_num(spd.get('mean'), '{:.1f}')}</td><td>{_num(spd.get('max'), '{:.1f}')}</td></tr>"
+        f"<tr><td class='l'>time of flight [s]</td><td>{_num(tm.get('mean'), '{:.0f}')}</td><td>{_num(tm.get('max'), '{:.0f}')}</td></tr></table>"
+    )
+    out.append("</div></div>")
+    out.append(_ellipse_table(blk))
+    out.append("</section>")
+    return "".join(out)
+
+
+def _sensitivity_html(summary):
+    sens = summary.get("sensitivity") or {}
+    rho = sens.get("rho") or {}
+    if not sens.get("inputs"):
+        return "<p>No perturbed inputs: nothing to rank.</p>"
+    names = {"apogee_altitude_m": "apogee altitude"}
+    for s in stats.SCENARIOS:
+        names[f"landing_{s}_distance_m"] = f"landing distance, {export.SCENARIO_LABELS[s]}"
+    order = [f"landing_{s}_distance_m" for s in stats.SCENARIOS] + ["apogee_altitude_m"]
+    tables = []
+    for t in order:
+        if t not in rho:
+            continue
+        items = sorted(rho[t].items(), key=lambda kv: -abs(kv[1]) if kv[1] is not None else 1.0)
+        rows = []
+        for rank, (inp, r) in enumerate(items, 1):
+            if r is None:
+                cell, bar = "constant", ""
+            else:
+                cell = f"{r:+.2f}"
+                bar = f'<span class="bar {"pos" if r >= 0 else "neg"}" style="width:{abs(r) * 60:.0f}px"></span>'
+            rows.append(f"<tr><td>{rank}</td><td class='l'>{_e(inp)}</td><td>{cell}</td><td class='l'>{bar}</td></tr>")
+        tables.append(
+            f"<div><table><tr><th colspan='4' class='l'>{_e(names.get(t, t))}</th></tr>"
+            "<tr><th>#</th><th class='l'>input</th><th>rho</th><th class='l'></th></tr>" + "".join(rows) + "</table></div>"
+        )
+    return (
+        "<p>Spearman rank correlation of each perturbed input with the output, over ok rockets, inputs ranked by |rho|. "
+        "+1: the output always grows with the input; 0: no monotone relation; 'constant': the input did not vary. "
+        "A rank correlation shows which uncertainties matter most; it is not a causal decomposition.</p>"
+        f'<div class="grid">{"".join(tables)}</div>'
+    )
+
+
+_ASSUMPTIONS = """
+<ul>
+<li><b>Model.</b> Each rocket is a point mass in three degrees of freedom (3-DoF) at zero angle of attack:
+thrust and drag act along the air-relative velocity, so a stable rocket is assumed to weathercock perfectly
+into the wind. Attitude dynamics, fin misalignment, thrust misalignment and roll are not modelled.</li>
+<li><b>Ground.</b> Flat ground at pad elevation in a local East-North-Up frame; landing is height zero above
+the pad. Terrain above or below the pad moves real landings; latitude/longitude come from an exact WGS84 conversion
+of that flat-ground point.</li>
+<li><b>Earth and air.</b> WGS84 normal gravity with the free-air term and Coriolis; U.S. Standard Atmosphere 1976
+(shifted to the site's ground conditions or replaced by a sounding when given).</li>
+<li><b>Wind.</b> Horizontal only, a function of altitude ({wind}), varied per rocket by the run's wind
+uncertainties (and turbulence when configured). No vertical gusts, no change of the wind during the flight:
+the landing zones are only as good as the forecast or sounding used.</li>
+<li><b>Recovery.</b> Under a parachute only the parachute's drag is counted (body drag neglected, as RocketPy and
+OpenRocket do). Scenarios: <i>main</i> = drogue then main (nominal); <i>drogue</i> = main never opens;
+<i>ballistic</i> = no parachute opens: the whole rocket falls with its body drag. Separated parts and debris are not modelled.</li>
+<li><b>Containment ellipses</b> (50, 90, 95, 99 %): the sample covariance ellipse around the mean landing point, scaled
+so that exactly that fraction of the simulated landings lies inside (the quantile of the Mahalanobis distance). They hold
+their fraction for any shape of cloud, but they are ellipses: a curved or two-lobed cloud is covered loosely.</li>
+<li><b>3-sigma ellipse</b> (the convention of FAA 14 CFR 101.29, "three standard deviations of the mean impact point"):
+semi-axes three times the square roots of the covariance eigenvalues. In two dimensions it holds 1 - exp(-9/2) = 98.9 %
+of a Gaussian cloud, not the 99.7 % of the one-dimensional rule; the tables give the fraction measured.</li>
+<li><b>Probability of landing outside the range</b>: the fraction of simulated landings outside the boundary polygon
+(tested in the pad's ENU plane; polygon edges are straight lines there) with a one-sided 95 % Clopper-Pearson upper bound
+(Clopper &amp; Pearson 1934). With zero landings outside in N rockets the bound is about 3/N: a run can only demonstrate a
+probability as small as its size allows.</li>
+<li><b>What is not counted.</b> Rockets that did not finish with status ok (see the run facts) are left out of every
+statistic; the probabilities are conditional on the modelled uncertainties being the only ones.</li>
+</ul>
+"""
+
+
+def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
+    """Write ``RUN_DIR/report.html`` and ``RUN_DIR/figures/*.png`` (and the KML/GeoJSON exports).
+
+    Parameters
+    ----------
+    run_dir : path-like
+        The run directory.
+    summary : dict, optional
+        From :func:`dispersion.stats.summarize`; ``summary.json`` is read (or computed) when None.
+    max_outside : float
+        Go / no-go threshold on the 95 % upper bound of the probability of landing outside the range.
+    exports : bool
+        Also write ``landing.kml`` and ``landing.geojson`` (the report links to them).
+
+    Returns
+    -------
+    Path of ``report.html`` (written atomically).
+    """
+    run_dir = Path(run_dir)
+    summary = summary if summary is not None else stats.read_summary(run_dir)
+    manifest = stats.load_manifest(run_dir)
+    site = (manifest.get("site") or {}).get("config") or {}
+    rocket = manifest.get("rocket") or {}
+    rcfg = rocket.get("config") or {}
+    figs = render_figures(run_dir, summary)
+    if exports:
+        export.write_kml(run_dir, summary)
+        export.write_geojson(run_dir, summary)
+
+    rocket_name = rcfg.get("name") or "unnamed rocket"
+    site_name = site.get("name") or "unnamed site"
+    nominal = summary.get("nominal") or manifest.get("nominal") or {}
+    outputs = summary.get("outputs") or {}
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>Range safety report: {_e(rocket_name)} at {_e(site_name)}</title>",
+        f"<style>{_CSS}</style></head><body>",
+        f"<h1>Range safety report: {_e(rocket_name)} at {_e(site_name)}</h1>",
+        f"<p>Run <span class='mono'>{_e(summary.get('run_id'))}</span>, created {_e(manifest.get('created'))}, "
+        f"{_num(summary.get('samples'))} simulated rockets.</p>",
+        _verdict_html(summary, max_outside),
+    ]
+    warnings = list(summary.get("notes") or [])
+    rail_nom = nominal.get("rail_exit_speed_mps")
+    rail_min = (outputs.get("rail_exit_speed_mps") or {}).get("min")
+    if rail_nom is not None and rail_nom < RAIL_EXIT_MIN_MPS:
+        warnings.insert(0, f"nominal rail exit speed {rail_nom:.1f} m/s is below {RAIL_EXIT_MIN_MPS:.0f} m/s: the rocket may not be stable off the rail")
+    elif rail_min is not None and rail_min < RAIL_EXIT_MIN_MPS:
+        warnings.insert(0, f"some perturbed rockets leave the rail at {rail_min:.1f} m/s, below {RAIL_EXIT_MIN_MPS:.0f} m/s")
+    if warnings:
+        parts.append("<div class='notes'><b>Warnings</b><ul>" + "".join(f"<li>{_e(w)}</li>" for w in warnings) + "</ul></div>")
+
+    # ---- run facts
+    counts = ", ".join(f"{_e(k)} {v:,}" for k, v in (summary.get("status_counts") or {}).items()) or "none"
+    bnd = site.get("boundary_deg")
+    parts.append("<h2>Run</h2>")
+    parts.append(_facts_table([
+        ("Rocket", f"{_e(rocket_name)} <span class='mono'>({_e(rocket.get('path'))}, sha256 {_e(str(rocket.get('sha256') or '')[:12])})</span>"),
+        ("Site", f"{_e(site_name)}: {_num(site.get('latitude_deg'), '{:.5f}')} N, {_num(site.get('longitude_deg'), '{:.5f}')} E, "
+                 f"{_num(site.get('elevation_m'), '{:.0f}')} m <span class='mono'>({_e((manifest.get('site') or {}).get('path'))})</span>"),
+        ("Range boundary", f"{len(bnd)} vertices" if bnd else "<span class='warn'>none given</span>"),
+        ("Wind", _e(site.get("wind") or "n/a")),
+        ("Rockets (N)", f"{_num(summary.get('samples'))} (status: {counts})"),
+        ("Perturbed inputs", _e(", ".join(manifest.get("uncertainty") or []) or "none")),
+        ("Seed entropy", f"<span class='mono'>{_e(manifest.get('seed_entropy'))}</span>"),
+        ("Sampler, chunk size", f"{_e(manifest.get('sampler'))}, {_e(manifest.get('chunk_size'))}"),
+        ("Version", f"dispersion {_e(manifest.get('version'))} (report by {_e(__version__)})"),
+        ("Created (UTC)", _e(manifest.get("created"))),
+        ("Wall time", f"{_num(manifest.get('wall_time_s'), '{:.1f}')} s"),
+    ]))
+
+    # ---- nominal flight
+    parts.append("<h2>Nominal flight</h2>")
+    accel = nominal.get("max_accel_mps2")
+    rail_cell = f"{_num(rail_nom, '{:.1f}')} m/s"
+    if rail_nom is not None and rail_nom < RAIL_EXIT_MIN_MPS:
+        rail_cell += f" <span class='warn'>WARNING: below {RAIL_EXIT_MIN_MPS:.0f} m/s</span>"
+    if rail_min is not None:
+        rail_cell += f" (lowest over the run {rail_min:.1f} m/s" + (
+            f", <span class='warn'>below {RAIL_EXIT_MIN_MPS:.0f} m/s</span>)" if rail_min < RAIL_EXIT_MIN_MPS else ")")
+    parts.append(_facts_table([
+        ("Apogee (above pad)", f"{_num(nominal.get('apogee_altitude_m'))} m at {_num(nominal.get('apogee_time_s'), '{:.1f}')} s"),
+        ("Max Mach", _num(nominal.get("max_mach"), "{:.2f}")),
+        ("Max speed", f"{_num(nominal.get('max_speed_mps'), '{:.0f}')} m/s"),
+        ("Max acceleration", f"{_num(accel, '{:.0f}')} m/s&sup2;" + (f" ({accel / 9.80665:.1f} g)" if accel is not None else "")),
+        ("Rail exit speed", rail_cell),
+        ("Main-parachute landing", f"{_num(nominal.get('landing_main_east_m'))} m east, {_num(nominal.get('landing_main_north_m'))} m north of the pad"),
+    ]))
+
+    # ---- apogee
+    ap = summary.get("apogee_altitude_m") or {}
+    parts.append("<h2>Apogee</h2>")
+    parts.append(f"<figure>{_img('apogee_histogram', figs['apogee_histogram'], 'apogee histogram')}</figure>")
+    keys = ("mean", "std", "min", "p01", "p05", "p50", "p95", "p99", "max")
+    parts.append("<table><tr>" + "".join(f"<th>{k}</th>" for k in keys) + "</tr><tr>"
+                 + "".join(f"<td>{_num(ap.get(k))}</td>" for k in keys) + "</tr></table><p>Metres above the pad, over ok rockets.</p>")
+
+    # ---- landing zones
+    parts.append("<h2>Landing zones</h2>")
+    parts.append(
+        "<p>One map and table per descent scenario. Ellipse azimuths are clockwise from true north. "
+        "The landing zones are also in <span class='mono'>landing.kml</span> (Google Earth) and "
+        "<span class='mono'>landing.geojson</span>, next to this file.</p>"
+    )
+    for s in summary.get("scenarios") or []:
+        parts.append(_scenario_html(s, summary["landing"].get(s) or {}, figs, max_outside))
+    for key, title in (("apogee_position", "Apogee position"), ("main_deploy", "Main-parachute deployment point")):
+        blk = summary.get(key) or {}
+        if blk.get("n"):
+            parts.append(f"<h3>{title}</h3>" + _ellipse_table(blk, with_latlon=False))
+
+    # ---- sensitivity and limits
+    parts.append('<h2 class="scenario">What drives the landing distance</h2>')
+    parts.append(_sensitivity_html(summary))
+    parts.append("<h2>Assumptions and limits</h2>")
+    parts.append(_ASSUMPTIONS.replace("{wind}", _e(site.get("wind") or "as configured")))
+    parts.append(f"<p style='font-size:8.5pt;color:#555'>Generated by dispersion {_e(__version__)}. "
+                 "Files: summary.json, landing.kml, landing.geojson, figures/, samples/ (one Parquet row per rocket).</p>")
+    parts.append("</body></html>\n")
+    path = run_dir / "report.html"
+    stats.atomic_write_text(path, "\n".join(parts))
+    return path
