@@ -157,9 +157,10 @@ def _draw_map(ax, blk, pts, bnd, color, xlim, ylim, title):
     bar = _nice(span / 5)
     ax.add_artist(AnchoredSizeBar(ax.transData, bar, _km(bar), "lower right", pad=0.5, sep=4, frameon=True,
                                   size_vertical=span / 250, fontproperties={"size": 8}))
-    ax.annotate("N", xy=(0.06, 0.96), xytext=(0.06, 0.80), xycoords="axes fraction", ha="center", va="center",
-                fontsize=11, fontweight="bold", arrowprops=dict(arrowstyle="-|>", lw=1.5, color="black"),
-                bbox=dict(boxstyle="circle,pad=0.2", fc="white", ec="none", alpha=0.8))
+    ax.annotate("", xy=(0.06, 0.90), xytext=(0.06, 0.76), xycoords="axes fraction",
+                arrowprops=dict(arrowstyle="-|>,head_width=0.35,head_length=0.7", lw=1.8, color="black"))
+    ax.text(0.06, 0.955, "N", transform=ax.transAxes, ha="center", va="center", fontsize=11, fontweight="bold",
+            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85))
 
 
 def _map_figure(s, blk, pts, bnd):
@@ -181,7 +182,7 @@ def _map_figure(s, blk, pts, bnd):
         rx.append(bnd[0])
         ry.append(bnd[1])
     rxl, ryl = _square_limits(np.concatenate(rx), np.concatenate(ry), margin=0.08)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 6.1))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.8))
     _draw_map(axes[0], blk, pts, bnd, color, rxl, ryl, "Range view" + (" (boundary in black)" if bnd is not None else ""))
     _draw_map(axes[1], blk, pts, bnd, color, xl, yl, "Close-up on the ellipses")
     handles = [
@@ -195,8 +196,7 @@ def _map_figure(s, blk, pts, bnd):
         handles.append(Line2D([], [], color=export.BOUNDARY_COLOR, lw=2.2, label="range boundary"))
     handles.append(Line2D([], [], color="#9a9a9a", lw=0.8, ls=(0, (4, 4)), label="distance from pad"))
     fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=8, frameon=False)
-    fig.suptitle(f"Landing: {export.SCENARIO_LABELS.get(s, s)}", fontsize=12, fontweight="bold")
-    fig.subplots_adjust(left=0.08, right=0.98, top=0.90, bottom=0.20, wspace=0.28)
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.95, bottom=0.18, wspace=0.28)
     return fig
 
 
@@ -284,7 +284,7 @@ def _verdict_html(summary, max_outside):
     code, lines = stats.verdict(summary, max_outside)
     crit = (f"Criterion: in every scenario, the one-sided 95 % upper confidence bound on the probability "
             f"of landing outside the range boundary must not exceed {max_outside:.1e}.")
-    detail = "<br>".join(_e(x) for x in lines)
+    detail = "<br>".join(_e(x) for x in lines if not x.startswith("GO:"))
     if code == 0:
         return f'<div class="verdict go">GO: landing outside the range boundary is demonstrated unlikely<small>{_e(crit)}<br>{detail}</small></div>'
     if code == 2:
@@ -299,7 +299,7 @@ def _ellipse_table(blk, with_latlon=True):
             "<th>major axis azimuth [deg]</th><th>centre E [m]</th><th>centre N [m]</th>"
             + ("<th>centre lat [deg]</th><th>centre lon [deg]</th>" if with_latlon else "") + "</tr>")
     rows = []
-    entries = [(f"{int(round(e['p'] * 100))} % containment", e) for e in blk["ellipses"]]
+    entries = [(f"{int(round(e['p'] * 100))} %", e) for e in blk["ellipses"]]
     if blk.get("three_sigma"):
         entries.append(("3-sigma", blk["three_sigma"]))
     for label, e in entries:
