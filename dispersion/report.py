@@ -137,6 +137,11 @@ def _draw_map(ax, blk, pts, bnd, color, xlim, ylim, title):
         ax.plot(bx, by, color=export.BOUNDARY_COLOR, lw=2.2, zorder=3)
     if pts[0].size:
         ax.scatter(pts[0], pts[1], s=3, color=color, alpha=0.35, linewidths=0, zorder=2, rasterized=True)
+        if bnd is not None:
+            out = ~stats.points_in_polygon(pts[0], pts[1], *bnd)
+            if out.any():  # the landings that make the verdict: drawn so they cannot be missed
+                ax.scatter(pts[0][out], pts[1][out], s=14, marker="s", facecolor="none", edgecolor="#8b0000",
+                           linewidths=0.8, zorder=6, rasterized=True)
     for ell in blk["ellipses"]:
         ls, lw = _ELLIPSE_STYLE.get(ell["p"], ("-", 1.2))
         e, n = _outline(ell)
@@ -194,6 +199,8 @@ def _map_figure(s, blk, pts, bnd):
     ]
     if bnd is not None:
         handles.append(Line2D([], [], color=export.BOUNDARY_COLOR, lw=2.2, label="range boundary"))
+        if (blk.get("outside_range") or {}).get("count"):
+            handles.append(Line2D([], [], ls="none", marker="s", ms=5, mfc="none", mec="#8b0000", label="landing outside boundary"))
     handles.append(Line2D([], [], color="#9a9a9a", lw=0.8, ls=(0, (4, 4)), label="distance from pad"))
     fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=8, frameon=False)
     fig.subplots_adjust(left=0.08, right=0.98, top=0.95, bottom=0.18, wspace=0.28)

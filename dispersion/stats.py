@@ -775,7 +775,12 @@ def verdict(summary, max_outside=1e-3):
             f"(p = {out['probability']:.2e}, 95 % upper bound {out['upper_95']:.2e}"
         )
         if out["upper_95"] > max_outside:
-            failing.append(f"NO-GO {line} > {max_outside:.2e})")
+            hint = ""
+            if out["count"] == 0 and 0 < max_outside < 1:
+                # smallest N whose zero-hit bound 1 - 0.05^(1/N) is <= max_outside
+                need = math.ceil(math.log(0.05) / math.log1p(-max_outside))
+                hint = f"; too few rockets to show it: zero outside needs N >= {need}"
+            failing.append(f"NO-GO {line} > {max_outside:.2e}){hint}")
         else:
             passing.append(f"go {line} <= {max_outside:.2e})")
     if not failing and not passing:

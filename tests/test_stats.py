@@ -344,3 +344,25 @@ def test_empty_run_directory(tmp_path):
     s = stats.summarize(tmp_path)
     assert s["rows"] == 0 and s["landing"]["main"]["n"] == 0
     json.dumps(s, allow_nan=False)
+
+
+def test_result_independent_of_batching(tmp_path, monkeypatch):
+    # Many small batches (the out-of-memory path) give the same numbers as one batch per file.
+    run = make_run(tmp_path, n=5000, seed=9, chunk_size=1700)
+    ref = stats.summarize(run)
+    monkeypatch.setattr(stats, "_BATCH_ROWS", 333)
+    small = stats.summarize(run)
+    a, b = ref["landing"]["main"], small["landing"]["main"]
+    np.testing.assert_allclose(a["covariance_m2"], b["covariance_m2"], rtol=1e-10)
+    for ea, eb in zip(a["ellipses"], b["ellipses"]):
+        assert ea["semi_major_m"] == pytest.approx(eb["semi_major_m"], rel=1e-10)
+        assert ea["containment"] == eb["containment"]
+    assert ref["apogee_altitude_m"] == small["apogee_altitude_m"]
+    assert ref["sensitivity"] == small["sensitivity"]
+
+
+def test_no_go_hint_when_run_too_small(tmp_path):
+    run = make_run(tmp_path, n=2000)
+    code, lines = stats.check(run, max_outside=1e-3)
+    assert code == 3 and "N >= 2995" in lines[0]
+    assert stats.clopper_pearson_upper(0, 2995) <= 1e-3 < stats.clopper_pearson_upper(0, 2994)
