@@ -255,7 +255,7 @@ h3 { font-size: 11.5pt; margin: 1.2em 0 0.4em 0; }
 table { border-collapse: collapse; margin: 0.4em 0 0.8em 0; font-size: 9.5pt; }
 th, td { border: 1px solid #bbb; padding: 2px 7px; text-align: right; vertical-align: top; }
 th { background: #eee; }
-td.l, th.l { text-align: left; }
+td.l, th.l { text-align: left; white-space: nowrap; }
 table.facts td:first-child { text-align: left; font-weight: bold; background: #f6f6f6; }
 table.facts td { text-align: left; }
 .grid { display: flex; flex-wrap: wrap; gap: 1.2em; }
