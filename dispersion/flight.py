@@ -88,11 +88,11 @@ class StepSchedule:
     the row's own state only, so a rocket flies the same alone or in a batch.
     """
 
-    rail_s: float = 0.01
+    rail_s: float = 0.02
     boost_s: float = 0.02
-    coast_s: float = 0.1
-    freefall_s: float = 0.1
-    chute_s: float = 0.5
+    coast_s: float = 0.2
+    freefall_s: float = 0.2
+    chute_s: float = 1.0
     stiffness: float = 0.5
     max_time_s: float = 3600.0
     method: ButcherTableau = RK4
@@ -411,10 +411,16 @@ class Flight:
         return e, n
 
     def _chute_area(self, t, a):
-        """Drag area of the open parachute [m^2], 0 before the first opens; linear inflation."""
+        """Drag area of the open parachute [m^2], 0 before the first opens; linear inflation.
+
+        Whether a canopy is open is decided at the step's start ``a["t"]``, not at the stage
+        time: a step that ends on an opening instant is flown wholly without it, so the jump in
+        drag never leaks into its last stage (which would make the scheme first order).
+        """
         area = np.zeros_like(t)
+        start = a["t"]
         for k in (1, 2):
-            opened = t >= a[f"open{k}"]
+            opened = start >= a[f"open{k}"]
             if not opened.any():
                 continue
             prev = area
@@ -444,7 +450,9 @@ class Flight:
         area = self._chute_area(t, a) if a["has_chute"].any() else np.zeros_like(t)
         body = area <= 0.0
         mach = vair / sound
-        cd = self.vehicle.drag.cd(mach, rho * vair / mu, thrust > 0.0) * a["cd_scale"]
+        # power-on drag while the motor burns, decided at the step start (see _chute_area)
+        powered = a["t"] < a["t_burn"]
+        cd = self.vehicle.drag.cd(mach, rho * vair / mu, powered) * a["cd_scale"]
         cda = np.where(body, cd * self.vehicle.reference_area_m2, area)
         k = 0.5 * rho * vair * cda / mass  # drag acceleration = -k v_air  [1/s]
         on_rail = a["phase"] == RAIL
@@ -578,11 +586,16 @@ class Flight:
         h = np.select([ph == RAIL, ph == BOOST, ph == COAST], [s.rail_s, s.boost_s, s.coast_s],
                       default=s.freefall_s)
         desc = ph == DESCENT
-        if desc.any():
-            # extras["k"] is k |v_air|, the drag relaxation rate [1/s]
-            with np.errstate(divide="ignore"):
-                cap = s.stiffness / extras["k"]
-            h = np.where(desc & rows.a["chute_open"], np.minimum(s.chute_s, cap), h)
+        chute = desc & rows.a["chute_open"]
+        if chute.any():
+            # extras["k"] is k |v_air|, the drag relaxation rate [1/s]; while a canopy inflates
+            # it grows within the step, so take it at the largest area the step could reach.
+            a, t = rows.a, rows.a["t"]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                growth = np.maximum(self._chute_area(t + s.chute_s, a) / self._chute_area(t, a),
+                                    1.0)
+                cap = s.stiffness / (extras["k"] * growth)
+            h = np.where(chute, np.minimum(s.chute_s, cap), h)
         return h
 
     def _integrate(self, rows: _Rows, on_event):
@@ -696,8 +709,10 @@ class Flight:
         az = np.radians(p["rail_azimuth_deg"])
         off = np.radians(p["wind_from_offset_deg"])
         t_burn = self.vehicle.motor.burn_time_s * p["burn_time_scale"]
+        t0 = self._liftoff_times(np.sin(el))
         arrays = {
-            "t": np.zeros(n), "phase": np.full(n, RAIL), "row": np.arange(n),
+            "t": np.where(np.isfinite(t0), t0, t_burn), "phase": np.full(n, RAIL),
+            "row": np.arange(n),
             "rocket": np.arange(n),
             "rail_e": np.cos(el) * np.sin(az), "rail_n": np.cos(el) * np.cos(az),
             "rail_u": np.sin(el), "wind_cos": np.cos(off), "wind_sin": np.sin(off),
@@ -711,6 +726,43 @@ class Flight:
                      "wind_speed_scale"):
             arrays[name] = p[name].copy()
         return _Rows(arrays, np.zeros((6, n)))
+
+    def _liftoff_times(self, sin_elevation):
+        """First instant thrust exceeds the weight's component along the rail [s] (inf: never).
+
+        Before it the rocket rests on the rail and nothing needs integrating; starting each
+        rocket there puts the one kink the rail clamp would cause exactly on a step boundary.
+        Found on the thrust-curve knots, then by the secant method inside the first segment
+        where the excess changes sign (thrust is linear there, mass nearly so).
+        """
+        m, p = self.vehicle.motor, self.p
+        g0 = self.env.table[3, 0]
+        ts, bs, dry = p["thrust_scale"], p["burn_time_scale"], p["dry_mass_kg"]
+
+        def excess(t, ts=ts, bs=bs, dry=dry, sin_el=sin_elevation):
+            """Thrust minus the weight along the rail [N]; t of shape (n,) or (n, K)."""
+            return m.thrust(t, ts, bs) - (dry + m.propellant_mass(t, ts, bs)) * g0 * sin_el
+
+        column = {"ts": ts[:, None], "bs": bs[:, None], "dry": dry[:, None],
+                  "sin_el": sin_elevation[:, None]}
+        knots = self._knots[None, :] * bs[:, None]  # (n, K)
+        f = excess(knots, **column)
+        above = f > 0
+        first = np.argmax(above, axis=1)
+        never = ~above.any(axis=1)
+        rows = np.arange(self.n)
+        k = np.maximum(first, 1)
+        lo, hi = knots[rows, k - 1], knots[rows, k]
+        flo, fhi = f[rows, k - 1], f[rows, k]
+        for _ in range(3):
+            with np.errstate(invalid="ignore", divide="ignore"):
+                mid = np.clip(lo - flo * (hi - lo) / (fhi - flo), lo, hi)
+            fm = excess(mid)
+            left = fm > 0
+            hi, fhi = np.where(left, mid, hi), np.where(left, fm, fhi)
+            lo, flo = np.where(left, lo, mid), np.where(left, flo, fm)
+        t_lift = np.where(first == 0, knots[:, 0], hi)
+        return np.where(never, np.inf, t_lift)
 
     def _on_ascent_event(self, kind, rows, sel):
         a, out = rows.a, self.out
