@@ -647,10 +647,14 @@ class TableDrag:
 
     def cd(self, mach, reynolds_per_m=None, powered=False) -> np.ndarray:
         """Drag coefficient, shape (N,). mach [-]; reynolds_per_m ignored; powered (bool)."""
-        off = self.power_off.cd(mach)
         if self.power_on is None:
-            return off
-        return np.where(powered, self.power_on.cd(mach), off)
+            return self.power_off.cd(mach)
+        powered = np.asarray(powered)
+        if not powered.any():
+            return self.power_off.cd(mach)
+        if powered.all():
+            return np.broadcast_to(self.power_on.cd(mach), np.shape(mach)).copy()
+        return np.where(powered, self.power_on.cd(mach), self.power_off.cd(mach))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -387,7 +387,12 @@ class Flight:
             np.array([0.0, math.cos(self._lat), math.sin(self._lat)]) if env.coriolis else 0.0)
         self._inv_dh = 1.0 / env.grid_step_m
         self._nh = env.table.shape[1]
+        # one contiguous value and slope array per quantity: `take` on 1-D arrays is the
+        # cheapest gather numpy has (5x a 2-D fancy index here)
+        self._tab = [np.ascontiguousarray(row) for row in env.table]
+        self._slope = [np.ascontiguousarray(np.append(np.diff(row), 0.0)) for row in env.table]
         self.steps = 0
+        self._descent = False
 
     # -- forces ---------------------------------------------------------------------------
 
@@ -396,9 +401,7 @@ class Flight:
         x = np.clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
         i = x.astype(np.intp)
         f = x - i
-        tab = self.env.table
-        lo = tab[:, i]
-        return lo + f * (tab[:, i + 1] - lo)
+        return [v.take(i) + f * s.take(i) for v, s in zip(self._tab, self._slope)]
 
     def _turbulence(self, up, rocket):
         grid = self.turb_grid
@@ -410,25 +413,38 @@ class Flight:
         n = tn[rocket, i] * (1 - f) + tn[rocket, i + 1] * f
         return e, n
 
-    def _chute_area(self, t, a):
-        """Drag area of the open parachute [m^2], 0 before the first opens; linear inflation.
+    @staticmethod
+    def _canopy(a):
+        """The canopy each row flies under during the step starting at ``a["t"]``.
 
-        Whether a canopy is open is decided at the step's start ``a["t"]``, not at the stage
-        time: a step that ends on an opening instant is flown wholly without it, so the jump in
-        drag never leaks into its last stage (which would make the scheme first order).
+        Returns (from, to, t0, rate): the drag area [m^2] is ``from + (to - from) *
+        clip((t - t0) rate, 0, 1)`` at any time t of the step (linear inflation; rate = 1 /
+        inflation time, and from = to when a canopy opens at once). Whether a canopy is open is
+        decided at the step's start, not at the stage time: a step that ends on an opening
+        instant is flown wholly without it, so the jump in drag never leaks into its last stage
+        (which would make the scheme first order).
         """
-        area = np.zeros_like(t)
         start = a["t"]
-        for k in (1, 2):
-            opened = start >= a[f"open{k}"]
-            if not opened.any():
-                continue
-            prev = area
-            infl = a[f"infl{k}"]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                frac = np.where(infl > 0, np.clip((t - a[f"open{k}"]) / infl, 0.0, 1.0), 1.0)
-            area = np.where(opened, prev + (a[f"cds{k}"] - prev) * frac, prev)
-        return area
+        o1, o2 = start >= a["open1"], start >= a["open2"]
+        i1, i2 = a["infl1"], a["infl2"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r1 = np.where(i1 > 0, 1.0 / i1, 0.0)
+            r2 = np.where(i2 > 0, 1.0 / i2, 0.0)
+            # area of chute 1 when chute 2 starts opening (0 if chute 1 was not open then)
+            at2 = np.where(a["open1"] <= a["open2"], np.where(
+                i1 > 0, a["cds1"] * np.clip((a["open2"] - a["open1"]) * r1, 0.0, 1.0),
+                a["cds1"]), 0.0)
+        to = np.where(o2, a["cds2"], np.where(o1, a["cds1"], 0.0))
+        frm = np.where(o2, np.where(i2 > 0, at2, to), np.where(o1 & (i1 > 0), 0.0, to))
+        t0 = np.where(o2, a["open2"], np.where(o1, a["open1"], 0.0))
+        rate = np.where(o2, r2, np.where(o1, r1, 0.0))
+        return frm, to, t0, rate
+
+    @staticmethod
+    def _canopy_area(t, a):
+        """Drag area of the canopy at time t within the step (see :meth:`_canopy`). [m^2]"""
+        frm = a["c_from"]
+        return frm + (a["c_to"] - frm) * np.clip((t - a["c_t0"]) * a["c_rate"], 0.0, 1.0)
 
     def _deriv(self, t, y, rows: _Rows, extras=False):
         """dy/dt for the given rows: (6, M). With ``extras``, also the recorded quantities."""
@@ -443,17 +459,22 @@ class Flight:
             we, wn = we + te, wn + tn
         vae, van, vau = v[0] - we, v[1] - wn, v[2]
         vair = np.sqrt(vae * vae + van * van + vau * vau)
-        motor = self.vehicle.motor
-        ts, bs = a["thrust_scale"], a["burn_time_scale"]
-        thrust = motor.thrust(t, ts, bs)
-        mass = a["dry_mass_kg"] + motor.propellant_mass(t, ts, bs)
-        area = self._chute_area(t, a) if a["has_chute"].any() else np.zeros_like(t)
-        body = area <= 0.0
-        mach = vair / sound
-        # power-on drag while the motor burns, decided at the step start (see _chute_area)
+        # power-on drag and thrust while the motor burns, decided at the step start as the
+        # canopies are (see _canopy)
         powered = a["t"] < a["t_burn"]
-        cd = self.vehicle.drag.cd(mach, rho * vair / mu, powered) * a["cd_scale"]
-        cda = np.where(body, cd * self.vehicle.reference_area_m2, area)
+        mach = vair / sound
+        if powered.any():
+            motor = self.vehicle.motor
+            ts, bs = a["thrust_scale"], a["burn_time_scale"]
+            thrust = motor.thrust(t, ts, bs)
+            mass = a["dry_mass_kg"] + motor.propellant_mass(t, ts, bs)
+        else:
+            thrust, mass = np.zeros_like(t), a["dry_mass_kg"]
+        cda = self.vehicle.drag.cd(mach, rho * vair / mu, powered) * (
+            a["cd_scale"] * self.vehicle.reference_area_m2)
+        if self._descent:
+            area = self._canopy_area(t, a)
+            cda = np.where(area > 0.0, area, cda)
         k = 0.5 * rho * vair * cda / mass  # drag acceleration = -k v_air  [1/s]
         on_rail = a["phase"] == RAIL
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -586,14 +607,13 @@ class Flight:
         h = np.select([ph == RAIL, ph == BOOST, ph == COAST], [s.rail_s, s.boost_s, s.coast_s],
                       default=s.freefall_s)
         desc = ph == DESCENT
-        chute = desc & rows.a["chute_open"]
-        if chute.any():
+        if self._descent:
+            a = rows.a
+            chute = desc & (a["c_to"] > 0)
             # extras["k"] is k |v_air|, the drag relaxation rate [1/s]; while a canopy inflates
             # it grows within the step, so take it at the largest area the step could reach.
-            a, t = rows.a, rows.a["t"]
             with np.errstate(divide="ignore", invalid="ignore"):
-                growth = np.maximum(self._chute_area(t + s.chute_s, a) / self._chute_area(t, a),
-                                    1.0)
+                growth = np.maximum(a["c_to"] / self._canopy_area(a["t"], a), 1.0)
                 cap = s.stiffness / (extras["k"] * growth)
             h = np.where(chute, np.minimum(s.chute_s, cap), h)
         return h
@@ -612,10 +632,11 @@ class Flight:
                 a = rows.a
                 active = np.ones(len(rows), bool)
             t, y = a["t"], rows.y
+            if self._descent:
+                a["c_from"], a["c_to"], a["c_t0"], a["c_rate"] = self._canopy(a)
             k1, ex = self._deriv(t, y, rows, extras=True)
             self._track(rows, ex)
             self._maxima(rows, ex, active)
-            a["chute_open"] = self._chute_area(t, a) > 0
             h = self._step_sizes(rows, ex)
             nxt = self._time_events(rows)
             clipped = t + h >= nxt
@@ -716,7 +737,7 @@ class Flight:
             "rocket": np.arange(n),
             "rail_e": np.cos(el) * np.sin(az), "rail_n": np.cos(el) * np.cos(az),
             "rail_u": np.sin(el), "wind_cos": np.cos(off), "wind_sin": np.sin(off),
-            "t_burn": t_burn, "has_chute": np.zeros(n, bool), "chute_open": np.zeros(n, bool),
+            "t_burn": t_burn,
         }
         for k in (1, 2):
             arrays.update({f"open{k}": np.full(n, np.inf), f"cds{k}": np.zeros(n),
@@ -809,13 +830,11 @@ class Flight:
                    "scenario": np.full(m, s_index),
                    "rail_e": np.cos(el) * np.sin(az), "rail_n": np.cos(el) * np.cos(az),
                    "rail_u": np.sin(el), "wind_cos": np.cos(off), "wind_sin": np.sin(off),
-                   "t_burn": self.vehicle.motor.burn_time_s * p["burn_time_scale"][reached],
-                   "chute_open": np.zeros(m, bool)}
+                   "t_burn": self.vehicle.motor.burn_time_s * p["burn_time_scale"][reached]}
             for name in ("thrust_scale", "burn_time_scale", "cd_scale", "dry_mass_kg",
                          "wind_speed_scale"):
                 arr[name] = p[name][reached]
             chutes = self.vehicle.scenario_chutes(scenario)
-            arr["has_chute"] = np.full(m, bool(chutes))
             arr["main_slot"] = np.zeros(m, int)
             for k in (1, 2):
                 c = chutes[k - 1] if len(chutes) >= k else None
@@ -885,8 +904,10 @@ class Flight:
         self.apogee_state = np.full((6, n), np.nan)
         ascent = self._ascent_rows()
         with np.errstate(over="ignore", invalid="ignore"):
+            self._descent = False
             self._integrate(ascent, self._on_ascent_event)
             descent = self._descent_rows()
+            self._descent = True
             self._integrate(descent, self._on_descent_event)
         out = self.out
         for scenario in SCENARIOS:
