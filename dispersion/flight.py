@@ -41,6 +41,7 @@ from dispersion import aero, atmosphere, gravity, motor as motor_mod, wind as wi
 from dispersion.config import ROCKET_UNCERTAIN, SITE_UNCERTAIN, RocketConfig, SiteConfig
 from dispersion.errors import ConfigError
 from dispersion.geo import enu_to_geodetic
+from dispersion.sampling import physically_valid
 
 SCENARIOS = ("main", "drogue", "ballistic")
 
@@ -49,8 +50,8 @@ RAIL, BOOST, COAST, DESCENT, DONE = 0, 1, 2, 3, 4
 PHASE_NAMES = {RAIL: "rail", BOOST: "powered", COAST: "coast", DESCENT: "descent", DONE: "done"}
 
 # Status codes of a rocket.
-OK, NO_LIFTOFF, NONFINITE, MAX_TIME = 0, 1, 2, 3
-STATUS_NAMES = ("ok", "no_liftoff", "nonfinite", "max_time")
+OK, NO_LIFTOFF, NONFINITE, MAX_TIME, INVALID_INPUT = 0, 1, 2, 3, 4
+STATUS_NAMES = ("ok", "no_liftoff", "nonfinite", "max_time", "invalid_input")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -370,6 +371,7 @@ class Flight:
             n = max([np.size(v) for v in params.values()] + [1])
         self.vehicle, self.env, self.schedule, self.n = vehicle, env, schedule, n
         self.p = _full_parameters(vehicle, env, params, n)
+        self.given = tuple(params)
         self.turbulence = turbulence
         if turbulence is not None:
             self.turb_grid = env.turbulence_grid()
@@ -707,18 +709,25 @@ class Flight:
             col[rid] = np.fmax(col[rid], value)
 
     def _track(self, rows, ex, final=False):
+        """Keep the state of every row still flying (``final``: of every row, as it ended)."""
         if not self.record:
             return
         a = rows.a
         if final:
-            if self.tracks:
-                last = self.tracks[-1]
-                self.tracks.append({**last, "t": a["t"].copy(), "y": rows.y.copy(),
-                                    "row": a["row"].copy(), "phase": a["phase"].copy()})
+            live = np.ones(len(rows), bool)
+            ex = self._deriv(a["t"], rows.y, rows, extras=True)[1] if len(rows) else None
+        else:
+            live = a["phase"] != DONE
+        if not live.any():
             return
-        live = a["phase"] != DONE
+        ph = a["phase"]
+        if self._descent:
+            stage = np.where(a["t"] >= a["open2"], 2, np.where(a["t"] >= a["open1"], 1, 0))
+            label = np.where(ph == DONE, 6, 3 + stage)
+        else:
+            label = np.where(ph == DONE, 7, ph)
         self.tracks.append({"row": a["row"][live], "t": a["t"][live], "y": rows.y[:, live],
-                            "phase": a["phase"][live],
+                            "label": label[live],
                             **{k: ex[k][live] for k in ("mach", "accel", "mass", "thrust",
                                                         "drag")}})
 
@@ -775,14 +784,15 @@ class Flight:
         k = np.maximum(first, 1)
         lo, hi = knots[rows, k - 1], knots[rows, k]
         flo, fhi = f[rows, k - 1], f[rows, k]
-        for _ in range(3):
+        mid = lo
+        for _ in range(4):  # regula falsi; thrust is linear here, so it converges at once
             with np.errstate(invalid="ignore", divide="ignore"):
                 mid = np.clip(lo - flo * (hi - lo) / (fhi - flo), lo, hi)
             fm = excess(mid)
             left = fm > 0
             hi, fhi = np.where(left, mid, hi), np.where(left, fm, fhi)
             lo, flo = np.where(left, lo, mid), np.where(left, flo, fm)
-        t_lift = np.where(first == 0, knots[:, 0], hi)
+        t_lift = np.where(first == 0, knots[:, 0], mid)
         return np.where(never, np.inf, t_lift)
 
     def _on_ascent_event(self, kind, rows, sel):
@@ -903,6 +913,12 @@ class Flight:
         self.status = np.zeros(n, np.int8)
         self.apogee_state = np.full((6, n), np.nan)
         ascent = self._ascent_rows()
+        # A draw no rocket could have (negative mass, a rail past vertical...) is not flown.
+        given = {k: self.p[k] for k in self.given}
+        invalid = ~physically_valid(given, n)
+        if invalid.any():
+            self.status[invalid] = INVALID_INPUT
+            ascent.a["phase"] = np.where(invalid, DONE, ascent.a["phase"])
         with np.errstate(over="ignore", invalid="ignore"):
             self._descent = False
             self._integrate(ascent, self._on_ascent_event)
@@ -921,14 +937,22 @@ class Flight:
                             self.steps)
 
     def _trajectories(self):
-        """Per row id: a dict of arrays (time_s, east_m, ..., phase) in time order."""
+        """Per row id, a dict of arrays (time_s, east_m, ..., phase) in time order.
+
+        Row r < N is rocket r's ascent followed by its ``main`` descent (they share the id);
+        row s N + r is its descent in scenario ``SCENARIOS[s]``, from apogee.
+        """
         if not self.tracks:
             return {}
         cols = {k: np.concatenate([s[k] for s in self.tracks]) for k in
-                ("row", "t", "phase", "mach", "accel", "mass", "thrust", "drag")}
+                ("row", "t", "label", "mach", "accel", "mass", "thrust", "drag")}
         y = np.concatenate([s["y"] for s in self.tracks], axis=1)
         result = {}
         for row in np.unique(cols["row"]):
+            chutes = self.vehicle.scenario_chutes(SCENARIOS[row // self.n])
+            names = np.array(["rail", "powered", "coast", "freefall"]
+                             + [c.role for c in chutes] + ["none"] * (2 - len(chutes))
+                             + ["landed", "apogee"], dtype=object)
             m = cols["row"] == row
             order = np.argsort(cols["t"][m], kind="stable")
             yy = y[:, m][:, order]
@@ -937,7 +961,7 @@ class Flight:
                 "altitude_m": yy[2], "speed_mps": np.sqrt(np.sum(yy[3:6] ** 2, axis=0)),
                 "mach": cols["mach"][m][order], "accel_mps2": cols["accel"][m][order],
                 "mass_kg": cols["mass"][m][order], "thrust_n": cols["thrust"][m][order],
-                "drag_n": cols["drag"][m][order], "phase": cols["phase"][m][order]}
+                "drag_n": cols["drag"][m][order], "phase": names[cols["label"][m][order]]}
         return result
 
 

@@ -84,9 +84,9 @@ def test_relative_paths_resolve_against_the_naming_file(tmp_path):
 
 
 @pytest.mark.parametrize("old,new,pattern", [
-    ('dry_mass_kg = 21.0 ', 'dry_mass_kg = -1.0 ', r"\[rocket\] `dry_mass_kg` must be positive, got -1.0"),
-    ('dry_mass_kg = 21.0 ', 'dry_mass_kg = "heavy" ', r"\[rocket\] `dry_mass_kg` must be a number, got string 'heavy'"),
-    ('dry_mass_kg = 21.0 ', 'dry_mas_kg = 21.0 ', r"\[rocket\] `dry_mass_kg` is missing"),
+    ('dry_mass_kg = 24.4 ', 'dry_mass_kg = -1.0 ', r"\[rocket\] `dry_mass_kg` must be positive, got -1.0"),
+    ('dry_mass_kg = 24.4 ', 'dry_mass_kg = "heavy" ', r"\[rocket\] `dry_mass_kg` must be a number, got string 'heavy'"),
+    ('dry_mass_kg = 24.4 ', 'dry_mas_kg = 24.4 ', r"\[rocket\] `dry_mass_kg` is missing"),
     ('diameter_m = 0.120', 'diameter_m = 0.120\ncolour = "red"', r"\[rocket\] `colour` is not a known key"),
     ('shape = "haack"', 'shape = "pointy"', r"\[rocket.nose\] `shape` must be one of haack"),
     ('count = 4', 'count = 4.5', r"\[rocket.fins\] `count` must be an integer"),

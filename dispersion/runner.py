@@ -1,0 +1,383 @@
+"""Monte Carlo runs: chunks, joblib or Dask workers, Parquet parts, manifest, resume (SPEC 3.1, 3.4).
+
+A run of N rockets is cut into chunks of ``chunk_size``. Chunk k draws its rockets from the k-th
+child of the run's root ``numpy.random.SeedSequence`` and is flown and written by one worker,
+which writes ``samples/.part-NNNNN.parquet.tmp`` and renames it to ``samples/part-NNNNN.parquet``
+when complete. Only a few numbers travel back to the parent, which records each finished chunk in
+``manifest.json`` (rewritten atomically). A run killed at any point leaves only complete part
+files, and ``--resume`` with the same run id flies just the missing chunks: the content of a chunk
+depends on the seed, the sampler and the chunk size alone, so the resumed run is identical to an
+uninterrupted one.
+
+Everything that can be wrong with the inputs is checked before the run directory is created.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import re
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from dispersion import __version__, config, flight, sampling, stats
+from dispersion.errors import ConfigError
+
+RUN_ID = re.compile(r"^[A-Za-z0-9_.\-]+$")
+PART = "part-{:05d}.parquet"
+DEFAULT_CHUNK = 2000
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Everything a run flies, loaded and checked: configs, vehicle, environment."""
+
+    rocket: config.RocketConfig
+    site: config.SiteConfig
+    vehicle: flight.Vehicle
+    env: flight.Environment
+    wind_file: Path | None
+
+    @property
+    def distributions(self):
+        return self.rocket.uncertainty + self.site.uncertainty
+
+    def digests(self) -> dict:
+        d = {"rocket": config.digest(self.rocket), "site": config.digest(self.site)}
+        if self.wind_file is not None:
+            import hashlib
+            d["wind"] = hashlib.sha256(self.wind_file.read_bytes()).hexdigest()
+        return d
+
+
+def load_inputs(rocket_path=None, site_path=None, wind_file=None) -> Inputs:
+    """Load rocket, site and optional wind file; ConfigError on anything wrong."""
+    rocket = config.load_rocket(rocket_path or config.default_rocket_path())
+    site = config.load_site(site_path or config.default_site_path())
+    vehicle = flight.Vehicle.from_config(rocket)
+    wind_path = Path(wind_file).resolve() if wind_file is not None else None
+    env = flight.Environment.from_config(site, wind_path)
+    return Inputs(rocket, site, vehicle, env, wind_path)
+
+
+def check_run_id(run_id: str) -> str:
+    """A run id is letters, digits, '-', '_' and '.' only, and not '.' or '..' (SPEC 3.1)."""
+    if not RUN_ID.match(run_id or "") or run_id in (".", ".."):
+        raise ConfigError(f"--run-id: {run_id!r} is not a valid run id; use letters, digits, "
+                          f"'-', '_' and '.' only")
+    return run_id
+
+
+def default_run_id(inputs: Inputs) -> str:
+    """UTC timestamp plus a short hash of the configs, e.g. ``20261212T191500Z-3f9a1c2e``."""
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    d = inputs.digests()
+    import hashlib
+    short = hashlib.sha256("".join(d[k] for k in sorted(d)).encode()).hexdigest()[:8]
+    return f"{stamp}-{short}"
+
+
+# ---------------------------------------------------------------------------------------------
+# one chunk
+
+
+def chunk_rng(entropy: int, k: int) -> np.random.Generator:
+    """The generator of chunk k: the k-th child of the root SeedSequence(entropy)."""
+    return np.random.default_rng(np.random.SeedSequence(entropy, spawn_key=(k,)))
+
+
+def nominal_values(inputs: Inputs) -> dict[str, float]:
+    return flight.nominal_parameters(inputs.vehicle, inputs.env)
+
+
+def draw_chunk(inputs: Inputs, entropy: int, k: int, n: int, sampler: str):
+    """Per-rocket parameters and turbulence of chunk k (n rockets)."""
+    rng = chunk_rng(entropy, k)
+    params = sampling.draw(inputs.distributions, nominal_values(inputs), n, rng, sampler)
+    turbulence = None
+    env = inputs.env
+    if env.turbulence_std_mps > 0:
+        from dispersion.wind import draw_turbulence
+        turbulence = draw_turbulence(rng, n, env.turbulence_grid(), env.turbulence_std_mps,
+                                     env.turbulence_length_m)
+    return params, turbulence
+
+
+def column_units(inputs: Inputs) -> dict[str, str]:
+    units = {"sample_id": "1", "status": "1"}
+    units.update({d.name: {**config.ROCKET_UNCERTAIN, **config.SITE_UNCERTAIN}[d.name]
+                  for d in inputs.distributions})
+    units.update(flight.OUTPUT_UNITS)
+    return units
+
+
+def chunk_table(inputs: Inputs, run_id: str, first_id: int, params, result) -> pa.Table:
+    """The Parquet table of one chunk: ids, status, inputs by name, outputs (SPEC 3.4)."""
+    n = result.status.size
+    cols = {"sample_id": pa.array(np.arange(first_id, first_id + n, dtype=np.int64)),
+            "status": pa.array(result.status_names().tolist(), type=pa.string())}
+    for d in inputs.distributions:
+        cols[d.name] = pa.array(np.asarray(params[d.name], dtype=np.float64))
+    for name in flight.OUTPUT_COLUMNS:
+        cols[name] = pa.array(np.asarray(result.columns[name], dtype=np.float64))
+    meta = {"dispersion.run_id": run_id, "dispersion.version": __version__,
+            "dispersion.units": json.dumps(column_units(inputs))}
+    return pa.table(cols).replace_schema_metadata(meta)
+
+
+def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n: int,
+              first_id: int, sampler: str) -> dict:
+    """Draw, fly and write chunk k; return a few figures for the manifest (worker side)."""
+    t0 = time.perf_counter()
+    params, turbulence = draw_chunk(inputs, entropy, k, n, sampler)
+    result = flight.fly(inputs.vehicle, inputs.env, params, turbulence, n=n)
+    table = chunk_table(inputs, run_id, first_id, params, result)
+    samples = Path(run_dir) / "samples"
+    final = samples / PART.format(k)
+    tmp = samples / f".{final.name}.{os.getpid()}.tmp"
+    pq.write_table(table, tmp, compression="zstd")
+    os.replace(tmp, final)
+    counts = {name: int(c) for name, c in
+              zip(*np.unique(result.status_names().astype(str), return_counts=True))}
+    return {"index": k, "rows": n, "file": final.name, "status_counts": counts,
+            "rocket_steps": int(result.steps), "seconds": time.perf_counter() - t0}
+
+
+def chunk_complete(path: Path, rows: int) -> bool:
+    """A part file counts as done when it opens and holds the expected number of rows."""
+    try:
+        return pq.ParquetFile(path).metadata.num_rows == rows
+    except Exception:  # unreadable, truncated or absent: fly it again
+        return False
+
+
+# ---------------------------------------------------------------------------------------------
+# the manifest
+
+
+def _atomic_json(path: Path, obj) -> None:
+    stats.atomic_write_text(path, json.dumps(obj, indent=1, allow_nan=False))
+
+
+def _wind_description(inputs: Inputs) -> str:
+    w = inputs.site.wind
+    if inputs.wind_file is not None:
+        text = f"from file {inputs.wind_file.name}"
+    elif w.model == "constant":
+        text = f"constant {w.speed_mps:g} m/s from {w.from_deg:g} deg"
+    elif w.model == "power_law":
+        text = (f"power law {w.speed_mps:g} m/s at {w.reference_height_m:g} m from "
+                f"{w.from_deg:g} deg, exponent {w.exponent:g}")
+    elif w.model == "profile":
+        text = f"profile {w.profile.name}"
+    else:
+        text = f"sounding {inputs.site.atmosphere.sounding.name}"
+    if w.turbulence is not None:
+        text += (f"; turbulence {w.turbulence.std_mps:g} m/s, correlation "
+                 f"{w.turbulence.correlation_length_m:g} m")
+    return text
+
+
+def _nominal_summary(inputs: Inputs) -> dict:
+    res = flight.fly(inputs.vehicle, inputs.env, n=1)
+    c = res.columns
+    keys = ("apogee_altitude_m", "apogee_time_s", "max_mach", "max_speed_mps", "max_accel_mps2",
+            "max_q_pa", "rail_exit_speed_mps", "rail_exit_time_s", "burnout_time_s",
+            "landing_main_east_m", "landing_main_north_m")
+    out = {k: (float(c[k][0]) if np.isfinite(c[k][0]) else None) for k in keys}
+    out["status"] = str(res.status_names()[0])
+    return out
+
+
+def new_manifest(inputs: Inputs, run_id: str, entropy: int, sampler: str, n: int,
+                 chunk_size: int) -> dict:
+    digests = inputs.digests()
+    site_cfg = config.to_dict(inputs.site)
+    site_cfg["wind_config"] = site_cfg.pop("wind")
+    site_cfg["wind"] = _wind_description(inputs)
+    n_chunks = -(-n // chunk_size)
+    return {
+        "run_id": run_id,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "version": __version__,
+        "seed_entropy": entropy,
+        "sampler": sampler,
+        "samples": n,
+        "chunk_size": chunk_size,
+        "uncertainty": [d.name for d in inputs.distributions],
+        "scenarios": list(inputs.vehicle.scenarios),
+        "rocket": {"path": str(inputs.rocket.path), "sha256": digests["rocket"],
+                   "config": config.to_dict(inputs.rocket)},
+        "site": {"path": str(inputs.site.path), "sha256": digests["site"], "config": site_cfg},
+        "wind_file": ({"path": str(inputs.wind_file), "sha256": digests["wind"]}
+                      if inputs.wind_file else None),
+        "nominal": _nominal_summary(inputs),
+        "chunks": [{"index": k, "status": "pending", "file": PART.format(k),
+                    "rows": min(chunk_size, n - k * chunk_size)} for k in range(n_chunks)],
+        "wall_time_s": 0.0,
+        "complete": False,
+    }
+
+
+def _check_resume(manifest: dict, inputs: Inputs, path: Path, entropy, sampler, n, chunk_size):
+    """Refuse to resume a run with anything different from what it was started with."""
+    digests = inputs.digests()
+    checks = [("rocket config", manifest["rocket"]["sha256"], digests["rocket"]),
+              ("site config", manifest["site"]["sha256"], digests["site"]),
+              ("wind file", (manifest.get("wind_file") or {}).get("sha256"), digests.get("wind")),
+              ("sampler", manifest["sampler"], sampler),
+              ("samples (-n)", manifest["samples"], n),
+              ("chunk size", manifest["chunk_size"], chunk_size)]
+    if entropy is not None:
+        checks.append(("seed", manifest["seed_entropy"], entropy))
+    for what, before, now in checks:
+        if before != now:
+            raise ConfigError(f"{path}: cannot resume: the {what} differs from the run's "
+                              f"manifest ({before!r} there, {now!r} now)")
+
+
+# ---------------------------------------------------------------------------------------------
+# the run
+
+
+def _parallel(jobs: int, backend: str, scheduler: str | None):
+    """The joblib configuration for the run's workers, and the Dask client to close after."""
+    import joblib
+
+    if backend == "dask":
+        from dask.distributed import Client, LocalCluster
+
+        # A new Client becomes the default, which joblib's dask backend then uses.
+        client = Client(scheduler) if scheduler else Client(LocalCluster(
+            n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None))
+        return joblib.parallel_config(backend="dask"), client
+    return joblib.parallel_config(backend="loky", n_jobs=jobs), None
+
+
+def run(rocket_path=None, site_path=None, n: int = 1000, seed: int | None = None, jobs: int = 1,
+        chunk_size: int = DEFAULT_CHUNK, out_dir="results", run_id: str | None = None,
+        resume: bool = False, sampler: str = "random", wind_file=None, backend: str = "loky",
+        scheduler: str | None = None, report: bool = True, progress: bool | None = None,
+        echo=print) -> Path:
+    """Fly a Monte Carlo run and write ``out_dir/<run_id>/`` (SPEC 3.4). Returns the run dir.
+
+    Raises ConfigError (nothing written) for bad inputs; KeyboardInterrupt leaves a resumable
+    run.
+    """
+    if n < 1:
+        raise ConfigError(f"-n: the number of rockets must be at least 1, got {n}")
+    if chunk_size < 1:
+        raise ConfigError(f"--chunk-size: must be at least 1, got {chunk_size}")
+    if jobs < 1:
+        raise ConfigError(f"--jobs: must be at least 1, got {jobs}")
+    if sampler not in sampling.SAMPLERS:
+        raise ConfigError(f"--sampler: {sampler!r} is not one of {', '.join(sampling.SAMPLERS)}")
+    if backend not in ("loky", "dask"):
+        raise ConfigError(f"--backend: {backend!r} is not one of loky, dask")
+    if seed is not None and seed < 0:
+        raise ConfigError(f"--seed: must be a non-negative integer, got {seed}")
+    if resume and run_id is None:
+        raise ConfigError("--resume: needs the --run-id of the run to resume")
+    if run_id is not None:
+        check_run_id(run_id)
+    inputs = load_inputs(rocket_path, site_path, wind_file)
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ConfigError(f"{out_dir}: --out is not a directory")
+    run_id = run_id or default_run_id(inputs)
+    run_dir = out_dir / run_id
+    manifest_path = run_dir / "manifest.json"
+
+    if resume:
+        if not manifest_path.is_file():
+            raise ConfigError(f"{manifest_path}: cannot resume: no such run")
+        try:
+            manifest = json.loads(manifest_path.read_text())
+        except (OSError, ValueError) as exc:
+            raise ConfigError(f"{manifest_path}: cannot resume: unreadable manifest ({exc})") \
+                from None
+        _check_resume(manifest, inputs, manifest_path, seed, sampler, n, chunk_size)
+        entropy = manifest["seed_entropy"]
+    else:
+        if run_dir.exists():
+            raise ConfigError(f"{run_dir}: a run with this id exists; use --resume to finish it "
+                              f"or choose another --run-id")
+        entropy = seed if seed is not None else int(np.random.SeedSequence().entropy)
+        manifest = new_manifest(inputs, run_id, entropy, sampler, n, chunk_size)
+        (run_dir / "samples").mkdir(parents=True)
+        _atomic_json(manifest_path, manifest)
+
+    samples = run_dir / "samples"
+    for stale in samples.glob(".part-*.tmp"):
+        stale.unlink()  # left by a killed worker
+    todo = []
+    for chunk in manifest["chunks"]:
+        if chunk_complete(samples / chunk["file"], chunk["rows"]):
+            chunk["status"] = "done"
+        else:
+            chunk["status"] = "pending"
+            todo.append(chunk)
+    _atomic_json(manifest_path, manifest)
+
+    t0 = time.perf_counter()
+    wall_before = manifest.get("wall_time_s", 0.0)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    from tqdm import tqdm
+
+    bar = tqdm(total=n, initial=n - sum(c["rows"] for c in todo), unit="rocket",
+               disable=not progress, desc=run_id, leave=False)
+    try:
+        if todo:
+            _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs,
+                        backend, scheduler, manifest, manifest_path, bar, t0, wall_before)
+    finally:
+        bar.close()
+    manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
+    manifest["complete"] = True
+    _atomic_json(manifest_path, manifest)
+    summary = stats.write_summary(run_dir)
+    if report:
+        from dispersion import report as report_mod
+        report_mod.write_report(run_dir, summary)
+    return run_dir
+
+
+def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs, backend,
+                scheduler, manifest, manifest_path, bar, t0, wall_before):
+    import joblib
+
+    by_index = {c["index"]: c for c in manifest["chunks"]}
+    calls = (joblib.delayed(run_chunk)(inputs, str(run_dir), run_id, entropy, c["index"],
+                                       c["rows"], c["index"] * chunk_size, sampler)
+             for c in todo)
+
+    def record(info):
+        chunk = by_index[info["index"]]
+        chunk.update(status="done", status_counts=info["status_counts"],
+                     rocket_steps=info["rocket_steps"], seconds=round(info["seconds"], 3))
+        manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
+        _atomic_json(manifest_path, manifest)
+        bar.update(info["rows"])
+
+    if jobs == 1 and backend == "loky":
+        # in-process: no worker start-up, and the same code path as a worker
+        for call in calls:
+            func, args, kwargs = call
+            record(func(*args, **kwargs))
+        return
+    context, client = _parallel(jobs, backend, scheduler)
+    try:
+        with context:
+            for info in joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")(calls):
+                record(info)
+    finally:
+        if client is not None:
+            client.close()
