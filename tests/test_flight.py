@@ -1,0 +1,340 @@
+"""The flight engine against closed forms, an independent tight-tolerance ODE solution, its own
+halved step, and itself (batching, failures, turbulence).
+
+Test rockets and sites are small TOML files written into ``tmp_path`` that name the shipped motor
+and drag files (or a synthetic motor written next to them); environments for analytic cases use
+constant gravity and no Coriolis through the ``Environment`` test switches.
+"""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from dispersion import atmosphere, config, flight, geo, gravity
+from dispersion.flight import SCENARIOS, Environment, StepSchedule, Vehicle, fly
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "dispersion" / "data"
+CESARONI = DATA / "motors" / "Cesaroni_M1670.eng"
+AEROTECH = DATA / "motors" / "AeroTech_M1845NT.eng"
+CALISTO_OFF = DATA / "drag" / "calisto_powerOffDragCurve.csv"
+CALISTO_ON = DATA / "drag" / "calisto_powerOnDragCurve.csv"
+G0 = 9.80665
+
+
+# ---------------------------------------------------------------------------------------------
+# builders
+
+
+def write_zero_drag(tmp_path):
+    path = tmp_path / "zero_drag.csv"
+    path.write_text("0,0\n5,0\n")
+    return path
+
+
+def write_rocket(tmp_path, *, dry_mass_kg=16.241, diameter_m=0.127, motor=CESARONI,
+                 propellant_mass_kg=None, power_off=CALISTO_OFF, power_on=None, drogue=None,
+                 main=None, name="rocket"):
+    """A table-drag rocket file; ``drogue`` / ``main`` are dicts of [recovery.*] keys."""
+    lines = ["[rocket]", f'name = "{name}"', f"dry_mass_kg = {dry_mass_kg!r}",
+             f"diameter_m = {diameter_m!r}", "length_m = 2.3", "",
+             "[rocket.drag]", 'model = "table"', f'power_off = "{Path(power_off).as_posix()}"']
+    if power_on is not None:
+        lines.append(f'power_on = "{Path(power_on).as_posix()}"')
+    lines += ["", "[motor]", f'file = "{Path(motor).as_posix()}"']
+    if propellant_mass_kg is not None:
+        lines.append(f"propellant_mass_kg = {propellant_mass_kg!r}")
+    for role, chute in (("drogue", drogue), ("main", main)):
+        if chute:
+            lines += ["", f"[recovery.{role}]"]
+            for key, value in chute.items():
+                lines.append(f"{key} = {value!r}" if not isinstance(value, str)
+                             else f'{key} = "{value}"')
+    path = tmp_path / f"{name}.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return Vehicle.from_config(config.load_rocket(path))
+
+
+def write_site(tmp_path, *, elevation_m=1400.0, latitude_deg=32.99, longitude_deg=-106.97,
+               rail_length_m=5.2, rail_elevation_deg=90.0, rail_azimuth_deg=0.0,
+               wind_speed_mps=0.0, wind_from_deg=0.0, name="site", gravity_override_mps2=None,
+               coriolis=False):
+    """A site with ISA air and a constant wind, as an Environment with the test switches."""
+    path = tmp_path / f"{name}.toml"
+    path.write_text(
+        f'[site]\nname = "{name}"\nlatitude_deg = {latitude_deg!r}\n'
+        f"longitude_deg = {longitude_deg!r}\nelevation_m = {elevation_m!r}\n\n"
+        f"[launch]\nrail_length_m = {rail_length_m!r}\nelevation_deg = {rail_elevation_deg!r}\n"
+        f"azimuth_deg = {rail_azimuth_deg!r}\n\n"
+        f'[atmosphere]\nmodel = "isa"\n\n'
+        f'[wind]\nmodel = "constant"\nspeed_mps = {wind_speed_mps!r}\n'
+        f"from_deg = {wind_from_deg!r}\n")
+    env = Environment.from_config(config.load_site(path))
+    return dataclasses.replace(env, gravity_override_mps2=gravity_override_mps2,
+                               coriolis=coriolis)
+
+
+def example(rocket, site):
+    return (Vehicle.from_config(config.load_rocket(ROOT / "configs" / rocket)),
+            Environment.from_config(config.load_site(ROOT / "sites" / site)))
+
+
+def relerr(actual, expected):
+    return abs(actual - expected) / abs(expected)
+
+
+def columns_equal(a, b, rows_a=slice(None), rows_b=slice(None)):
+    """Exact equality (NaN == NaN) of every output column of two results on given rows."""
+    for name in flight.OUTPUT_COLUMNS:
+        np.testing.assert_array_equal(a.columns[name][rows_a], b.columns[name][rows_b],
+                                      err_msg=name)
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. vacuum ballistic arc
+
+
+def test_vacuum_coast_is_the_closed_form_parabola(tmp_path):
+    """Zero drag, constant g, no wind, no Coriolis: from burnout on the flight is a parabola.
+
+    RK4 is exact for a constant acceleration and the event functions (vu, altitude) are
+    polynomials of degree <= 2 in t, which the cubic Hermite interpolant reproduces exactly, so
+    only rounding remains; 1e-6 relative is the SPEC-level bound asked, the observed error is
+    about 1e-12.
+    """
+    zero = write_zero_drag(tmp_path)
+    vehicle = write_rocket(tmp_path, power_off=zero)  # no parachutes: ballistic only
+    env = write_site(tmp_path, rail_elevation_deg=85.0, gravity_override_mps2=G0)
+    res = fly(vehicle, env, record=True)
+    c = {k: v[0] for k, v in res.columns.items()}
+    assert res.status_names().tolist() == ["ok"]
+    assert vehicle.scenarios == ("ballistic",)
+
+    # Row 0 is the ascent (and the main descent, which this rocket has not). The burnout instant
+    # is a time event, so it ends a step and is a recorded sample.
+    ascent = res.trajectories[0]
+    tb, ta = c["burnout_time_s"], c["apogee_time_s"]
+    j = int(np.flatnonzero(ascent["time_s"] == tb)[0])
+    zb, nb, speed_b = ascent["altitude_m"][j], ascent["north_m"][j], ascent["speed_mps"][j]
+    assert zb == c["burnout_altitude_m"]
+
+    # Burnout velocity from the apogee time (vu = g (ta - tb)) and the recorded speed; every
+    # coast sample must then lie on the parabola through the burnout state.
+    coast = ascent["time_s"] >= tb
+    t_c, z_c, n_c, s_c = (ascent[k][coast] for k in ("time_s", "altitude_m", "north_m",
+                                                      "speed_mps"))
+    vu_b = G0 * (ta - tb)
+    v_h = math.sqrt(speed_b**2 - vu_b**2)
+    z_apo = zb + vu_b**2 / (2 * G0)
+    assert relerr(c["apogee_altitude_m"], z_apo) < 1e-6
+    np.testing.assert_allclose(z_c, zb + vu_b * (t_c - tb) - 0.5 * G0 * (t_c - tb) ** 2,
+                               rtol=1e-6)
+    np.testing.assert_allclose(s_c, np.hypot(v_h, vu_b - G0 * (t_c - tb)), rtol=1e-6)
+    np.testing.assert_allclose(n_c, nb + v_h * (t_c - tb), rtol=1e-6)
+    assert relerr(c["apogee_north_m"], nb + v_h * (ta - tb)) < 1e-6
+    assert c["apogee_east_m"] == 0.0  # azimuth 0, no wind: the flight stays in the N-U plane
+
+    # ballistic fall from apogee
+    t_fall = math.sqrt(2 * c["apogee_altitude_m"] / G0)
+    assert relerr(c["landing_ballistic_time_s"], ta + t_fall) < 1e-6
+    assert relerr(c["landing_ballistic_north_m"], c["apogee_north_m"] + v_h * t_fall) < 1e-6
+    assert relerr(c["landing_ballistic_speed_mps"],
+                  math.hypot(v_h, G0 * t_fall)) < 1e-6
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. vertical still-air flight against solve_ivp
+
+
+class VerticalReference:
+    """The engine's 1-D equations written out independently and solved by ``solve_ivp``.
+
+    State (altitude AGL z, vertical velocity v). Thrust is along v (up), drag is
+    -0.5 rho |v| v CdA / m with the power-on table while the motor burns, the power-off one after,
+    and the parachute's CdS alone once one opens; gravity is WGS84 normal gravity at pad
+    elevation plus z. The air comes from ``Atmosphere.state`` directly (the engine's 10 m table
+    is not used). The integration restarts at every thrust-curve knot and parachute event so no
+    kink falls inside a solver step.
+    """
+
+    def __init__(self, vehicle, env, rtol=1e-10):
+        self.v, self.env, self.rtol = vehicle, env, rtol
+        self.motor = vehicle.motor
+        self.lat = math.radians(env.latitude_deg)
+        self.area = vehicle.reference_area_m2
+        self.t_burn = self.motor.burn_time_s
+
+    def air(self, z):
+        temperature, _, rho = self.env.atmosphere.state(self.env.elevation_m + z)
+        return float(rho), float(atmosphere.speed_of_sound(temperature))
+
+    def g(self, z):
+        return float(gravity.normal_gravity(self.lat, self.env.elevation_m + z))
+
+    def rhs(self, cds):
+        """Right-hand side with a drag area: None = the body (table), a number or a function of
+        t = a parachute's CdS."""
+        def f(t, y):
+            z, v = y
+            rho, sound = self.air(z)
+            powered = t < self.t_burn
+            mass = self.v.dry_mass_kg + (float(self.motor.propellant_mass(t)) if powered else 0.0)
+            thrust = float(self.motor.thrust(t)) if powered else 0.0
+            if cds is None:
+                cd = float(self.v.drag.cd(np.array([abs(v) / sound]), None,
+                                          np.array([powered]))[0])
+                cda = cd * self.area
+            else:
+                cda = cds(t) if callable(cds) else cds
+            return [v, thrust / mass - 0.5 * rho * abs(v) * v * cda / mass - self.g(z)]
+        return f
+
+    def solve(self, f, t0, y0, t1, event=None):
+        """Integrate to t1 or to the first event; returns (t, y, fired)."""
+        events = None
+        if event is not None:
+            event.terminal, event.direction = True, -1
+            events = [event]
+        sol = solve_ivp(f, (t0, t1), y0, method="DOP853", rtol=self.rtol, atol=1e-9,
+                        events=events)
+        assert sol.status >= 0, sol.message
+        if event is not None and sol.t_events[0].size:
+            return float(sol.t_events[0][0]), sol.y_events[0][0], True
+        return float(sol.t[-1]), sol.y[:, -1], False
+
+    def liftoff(self):
+        g0 = self.g(0.0)
+
+        def excess(t):
+            return float(self.motor.thrust(t)
+                         - (self.v.dry_mass_kg + self.motor.propellant_mass(t)) * g0)
+
+        knots = self.motor.time_s
+        k = next(i for i, t in enumerate(knots) if excess(t) > 0)
+        return knots[0] if k == 0 else brentq(excess, knots[k - 1], knots[k], xtol=1e-14)
+
+    def apogee(self):
+        t, y = self.liftoff(), np.array([0.0, 0.0])
+        body = self.rhs(None)
+        for knot in [k for k in self.motor.time_s if k > t]:
+            t, y, _ = self.solve(body, t, y, float(knot))
+
+        def vu(t, y):
+            return y[1]
+        t, y, fired = self.solve(body, t, y, t + 600.0, vu)
+        assert fired
+        return t, y
+
+    def land(self, t, y, chutes):
+        """From (t, y) to the ground; chutes: (cds, delay, deploy_altitude or None) in order,
+        with an inflation time for the second (ramped linearly from the first's area)."""
+        def ground(t, y):
+            return y[0]
+
+        def at(h):
+            return lambda t, y: y[0] - h
+
+        area = None
+        infl = 0.0
+        for k, (cds, delay, altitude, inflation) in enumerate(chutes):
+            if altitude is not None:  # fly on under the current area down to the trigger
+                t, y, _ = self.solve(self.rhs(area), t, y, t + 3600.0, at(altitude))
+            t_open = t + delay
+            t, y, landed = self.solve(self.rhs(area), t, y, t_open, ground)
+            if landed:
+                return t, y
+            if inflation > 0 and area is not None:
+                a0, a1, t0 = area, cds, t_open
+                ramp = lambda s, a0=a0, a1=a1, t0=t0: a0 + (a1 - a0) * min((s - t0) / inflation,
+                                                                         1.0)
+                t, y, landed = self.solve(self.rhs(ramp), t, y, t_open + inflation, ground)
+                if landed:
+                    return t, y
+            area = cds
+            infl = inflation
+        del infl
+        t, y, landed = self.solve(self.rhs(area), t, y, t + 3600.0, ground)
+        assert landed
+        return t, y
+
+
+def test_vertical_flight_matches_solve_ivp(tmp_path):
+    """Apogee to 0.1 % and every scenario's landing time to 0.5 % (SPEC-level tolerances; the
+    engine's 10 m air table and fixed steps leave about 1e-5)."""
+    vehicle = write_rocket(tmp_path, power_on=CALISTO_ON, propellant_mass_kg=2.956,
+                           drogue={"cds_m2": 1.0, "deploy": "apogee", "delay_s": 1.5},
+                           main={"cds_m2": 10.0, "deploy_altitude_m": 800.0, "delay_s": 1.5,
+                                 "inflation_time_s": 1.0})
+    env = write_site(tmp_path, rail_elevation_deg=90.0)
+    res = fly(vehicle, env)
+    c = {k: v[0] for k, v in res.columns.items()}
+    assert res.status_names().tolist() == ["ok"]
+
+    ref = VerticalReference(vehicle, env)
+    t_apo, y_apo = ref.apogee()
+    assert relerr(c["apogee_altitude_m"], y_apo[0]) < 1e-3
+    assert relerr(c["apogee_time_s"], t_apo) < 1e-3
+    assert abs(c["apogee_east_m"]) < 1e-9 and abs(c["apogee_north_m"]) < 1e-6
+
+    drogue = (1.0, 1.5, None, 0.0)
+    main = (10.0, 1.5, 800.0, 1.0)
+    for scenario, chutes in (("ballistic", ()), ("drogue", (drogue,)), ("main", (drogue, main))):
+        t_land, y_land = ref.land(t_apo, y_apo, chutes)
+        assert relerr(c[f"landing_{scenario}_time_s"], t_land) < 5e-3, scenario
+        assert relerr(c[f"landing_{scenario}_speed_mps"], abs(y_land[1])) < 5e-3, scenario
+
+
+# ---------------------------------------------------------------------------------------------
+# 3. terminal descent speed
+
+
+def test_landing_speed_under_main_is_the_terminal_speed(tmp_path):
+    """Under the main the landing speed is sqrt(2 m g / (rho CdS)) at the ground, to 0.1 %.
+
+    Why not exact: the rocket descends into denser air, so the terminal speed falls at about
+    v^2 / (2 H) per second (H ~ 9 km, the density scale height) and the real speed lags it; the
+    lag and the deceleration it needs come to ~1e-4 relative at v ~ 5 m/s (observed 6e-5), plus
+    the 10 m air table (~1e-7). A sea-level pad makes the density the standard's 1.225.
+    """
+    vehicle = write_rocket(tmp_path, propellant_mass_kg=2.956,
+                           drogue={"cds_m2": 1.0, "deploy": "apogee", "delay_s": 1.5},
+                           main={"cds_m2": 10.0, "deploy_altitude_m": 800.0, "delay_s": 1.5})
+    env = write_site(tmp_path, elevation_m=0.0, latitude_deg=45.0, rail_elevation_deg=90.0)
+    res = fly(vehicle, env)
+    _, _, rho = env.atmosphere.state(0.0)
+    assert float(rho) == pytest.approx(1.225, rel=1e-4)
+    g = float(gravity.normal_gravity(math.radians(45.0), 0.0))
+    v_terminal = math.sqrt(2 * vehicle.dry_mass_kg * g / (float(rho) * 10.0))
+    assert relerr(res.columns["landing_main_speed_mps"][0], v_terminal) < 1e-3
+    # the drogue alone also ends at its terminal speed; 0.5 %: at 16 m/s the lag is ten times
+    # larger (it goes as v^3), observed 6e-4
+    v_drogue = math.sqrt(2 * vehicle.dry_mass_kg * g / (float(rho) * 1.0))
+    assert relerr(res.columns["landing_drogue_speed_mps"][0], v_drogue) < 5e-3
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. constant-thrust rail exit
+
+
+def test_constant_thrust_rail_exit_speed(tmp_path):
+    """Flat 1000 N for 10 s, 1 g of propellant on 20 kg, no drag, constant g, rail at 80 deg:
+    the rail exit speed is sqrt(2 a L), a = T / m - g sin(80 deg). The mass falls by 3e-5 kg
+    (1.5e-6 relative) while on the rail and RK4 is exact for the rest, so 1e-5 relative
+    (SPEC asks 0.1 %)."""
+    motor = tmp_path / "flat.eng"
+    motor.write_text("; constant thrust test motor\nFLAT 75 500 0 0.001 2.0 TEST\n"
+                     "0.0 1000.0\n10.0 1000.0\n10.01 0.0\n")
+    vehicle = write_rocket(tmp_path, dry_mass_kg=20.0, motor=motor,
+                           power_off=write_zero_drag(tmp_path))
+    length, elevation = 6.0, 80.0
+    env = write_site(tmp_path, rail_length_m=length, rail_elevation_deg=elevation,
+                     gravity_override_mps2=G0, wind_speed_mps=3.0, wind_from_deg=90.0)
+    res = fly(vehicle, env)
+    a = 1000.0 / 20.001 - G0 * math.sin(math.radians(elevation))
+    assert relerr(res.columns["rail_exit_speed_mps"][0], math.sqrt(2 * a * length)) < 1e-5
+    assert relerr(res.columns["rail_exit_time_s"][0], math.sqrt(2 * length / a)) < 1e-5
