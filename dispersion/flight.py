@@ -401,14 +401,16 @@ class Flight:
     def _lookup(self, up):
         """Environment table at heights ``up`` [m]: (rho, a, mu, g, wind_e, wind_n)."""
         x = np.clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
-        i = x.astype(np.intp)
+        # A NaN height (a rocket gone non-finite within a stage) must not index out of the
+        # table: fmax sends it to row 0 and f = x - i keeps it NaN, so the row ends `nonfinite`.
+        i = np.fmax(x, 0.0).astype(np.intp)
         f = x - i
         return [v.take(i) + f * s.take(i) for v, s in zip(self._tab, self._slope)]
 
     def _turbulence(self, up, rocket):
         grid = self.turb_grid
         x = np.clip(up / (grid[1] - grid[0]), 0.0, grid.size - 1.000001)
-        i = x.astype(np.intp)
+        i = np.fmax(x, 0.0).astype(np.intp)  # NaN height: see _lookup
         f = x - i
         te, tn = self.turb
         e = te[rocket, i] * (1 - f) + te[rocket, i + 1] * f
