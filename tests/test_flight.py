@@ -338,3 +338,218 @@ def test_constant_thrust_rail_exit_speed(tmp_path):
     a = 1000.0 / 20.001 - G0 * math.sin(math.radians(elevation))
     assert relerr(res.columns["rail_exit_speed_mps"][0], math.sqrt(2 * a * length)) < 1e-5
     assert relerr(res.columns["rail_exit_time_s"][0], math.sqrt(2 * length / a)) < 1e-5
+
+
+# ---------------------------------------------------------------------------------------------
+# 5. step convergence (SPEC 2)
+
+
+@pytest.mark.parametrize("rocket, site", [("thesis-rocket.toml", "aksaray.toml"),
+                                          ("calisto.toml", "spaceport-america.toml")])
+def test_halving_every_step_moves_apogee_and_landings_little(rocket, site):
+    """SPEC 2: halving the step changes the nominal apogee by < 0.1 % and every landing point
+    by < 1 m (observed: ~1e-6 and a few cm)."""
+    vehicle, env = example(rocket, site)
+    coarse = fly(vehicle, env)
+    fine = fly(vehicle, env, schedule=flight.DEFAULT_SCHEDULE.scaled(0.5))
+    assert fine.steps > 1.8 * coarse.steps
+    assert relerr(coarse.columns["apogee_altitude_m"][0],
+                  fine.columns["apogee_altitude_m"][0]) < 1e-3
+    for s in vehicle.scenarios:
+        d = math.hypot(coarse.columns[f"landing_{s}_east_m"][0]
+                       - fine.columns[f"landing_{s}_east_m"][0],
+                       coarse.columns[f"landing_{s}_north_m"][0]
+                       - fine.columns[f"landing_{s}_north_m"][0])
+        assert d < 1.0, (s, d)
+
+
+# ---------------------------------------------------------------------------------------------
+# 6. wind drift
+
+
+def test_constant_west_wind_carries_the_main_landing_east(tmp_path):
+    """A 5 m/s wind from 270 deg carries the main descent east by about 5 m/s times the time from
+    apogee to landing, to 15 %: the rocket reaches apogee moving west (it weathercocked into
+    the wind on the way up) and takes some seconds under the drogue to pick up the wind's
+    speed, so the drift falls short of the full wind run by about 9 % here (1213 m of 1336 m).
+    """
+    vehicle = write_rocket(tmp_path, power_on=CALISTO_ON, propellant_mass_kg=2.956,
+                           drogue={"cds_m2": 1.0, "deploy": "apogee", "delay_s": 1.5},
+                           main={"cds_m2": 10.0, "deploy_altitude_m": 800.0, "delay_s": 1.5})
+    calm = fly(vehicle, write_site(tmp_path, rail_elevation_deg=85.0, name="calm")).columns
+    windy = fly(vehicle, write_site(tmp_path, rail_elevation_deg=85.0, wind_speed_mps=5.0,
+                                    wind_from_deg=270.0, name="windy")).columns
+
+    def drift(c, q):
+        return c[f"landing_main_{q}_m"][0] - c[f"apogee_{q}_m"][0]
+
+    descent = windy["landing_main_time_s"][0] - windy["apogee_time_s"][0]
+    east = drift(windy, "east") - drift(calm, "east")
+    assert 0.85 * 5.0 * descent < east < 5.0 * descent
+    # weathercocking into the wind moves the apogee upwind (west) on the way up
+    assert windy["apogee_east_m"][0] < calm["apogee_east_m"][0] - 100.0
+    assert windy["landing_main_east_m"][0] > calm["landing_main_east_m"][0] + 100.0
+    # a wind along east changes the descent's north drift little (observed 1 %; the north
+    # landings differ by 34 m, mostly from the ascent's changed path)
+    assert abs(drift(windy, "north") - drift(calm, "north")) < 0.05 * east
+
+
+# ---------------------------------------------------------------------------------------------
+# 7-9. per-rocket failures and batching
+
+
+def _perturbed(n):
+    """Seven rockets that differ in everything the engine reads per rocket."""
+    return {"thrust_scale": np.linspace(0.95, 1.05, n),
+            "burn_time_scale": np.linspace(1.03, 0.97, n),
+            "cd_scale": np.linspace(1.1, 0.9, n),
+            "dry_mass_kg": np.linspace(24.0, 25.0, n),
+            "rail_elevation_deg": np.linspace(83.0, 89.0, n),
+            "rail_azimuth_deg": np.linspace(-5.0, 5.0, n),
+            "wind_speed_scale": np.linspace(0.5, 1.5, n),
+            "wind_from_offset_deg": np.linspace(-20.0, 20.0, n),
+            "drogue_cds_m2": np.linspace(0.6, 0.8, n),
+            "drogue_delay_s": np.linspace(0.5, 2.0, n),
+            "main_cds_m2": np.linspace(6.0, 7.0, n),
+            "main_deploy_altitude_m": np.linspace(430.0, 470.0, n)}
+
+
+def _take(params, idx):
+    return {k: np.asarray(v)[idx] for k, v in params.items()}
+
+
+def test_a_batch_flies_exactly_as_each_rocket_alone():
+    """Vectorisation and active-set compaction change nothing: every output of a batch of 7
+    equals, bit for bit (assert_array_equal), that of the same rocket flown alone. Exact
+    equality holds because every operation is elementwise per row and a row's step size
+    depends on its own state only."""
+    vehicle, env = example("thesis-rocket.toml", "aksaray.toml")
+    params = _perturbed(7)
+    batch = fly(vehicle, env, params)
+    assert batch.status_names().tolist() == ["ok"] * 7
+    # rockets land at different times, so compaction happens in the batch and never alone
+    assert np.unique(batch.columns["landing_main_time_s"]).size == 7
+    for i in range(7):
+        alone = fly(vehicle, env, _take(params, [i]))
+        columns_equal(batch, alone, [i], [0])
+    # and in another order and grouping
+    order = [6, 2, 4, 0]
+    sub = fly(vehicle, env, _take(params, order))
+    columns_equal(batch, sub, order, slice(None))
+
+
+def test_nonfinite_rocket_is_flagged_and_leaves_the_others_alone():
+    """A rocket whose wind turns NaN in flight ends `nonfinite`; the others' outputs are
+    bit-identical to flying them without it (exact equality holds, as in the batching test).
+    A NaN input is caught before flight as `invalid_input`, with the same guarantee."""
+    vehicle, env = example("thesis-rocket.toml", "aksaray.toml")
+    params = _take(_perturbed(7), [0, 3, 6])
+    k = env.turbulence_grid().size
+    te, tn = np.zeros((3, k)), np.zeros((3, k))
+    te[1, 20:] = np.nan  # NaN wind from 20 grid steps up: rocket 1 flies, then breaks
+    res = fly(vehicle, env, params, turbulence=(te, tn))
+    assert res.status_names().tolist() == ["ok", "nonfinite", "ok"]
+    assert np.isnan(res.columns["landing_main_time_s"][1])
+    others = fly(vehicle, env, _take(params, [0, 2]), turbulence=(te[[0, 2]], tn[[0, 2]]))
+    columns_equal(res, others, [0, 2], slice(None))
+
+    bad = dict(params, dry_mass_kg=np.array([24.4, np.nan, 24.4]))
+    res = fly(vehicle, env, bad)
+    assert res.status_names().tolist() == ["ok", "invalid_input", "ok"]
+    assert all(np.isnan(res.columns[c][1]) for c in ("apogee_altitude_m",
+                                                      "landing_ballistic_time_s"))
+    others = fly(vehicle, env, _take(bad, [0, 2]))
+    columns_equal(res, others, [0, 2], slice(None))
+
+
+def test_no_liftoff_and_max_time():
+    vehicle, env = example("thesis-rocket.toml", "aksaray.toml")
+    params = {"thrust_scale": [1.0, 0.01, 1.0], "dry_mass_kg": [24.4, 24.4, 24.0]}
+    res = fly(vehicle, env, params)
+    assert res.status_names().tolist() == ["ok", "no_liftoff", "ok"]
+    assert np.isnan(res.columns["rail_exit_time_s"][1])
+    assert np.isnan(res.columns["apogee_altitude_m"][1])
+    others = fly(vehicle, env, _take(params, [0, 2]))
+    columns_equal(res, others, [0, 2], slice(None))
+
+    # a huge dry mass never leaves the pad either
+    assert fly(vehicle, env, {"dry_mass_kg": 1e4}).status_names().tolist() == ["no_liftoff"]
+
+    # 100 s: apogee (~27 s) and the ballistic fall (~56 s) fit, the parachute descents do not
+    short = dataclasses.replace(flight.DEFAULT_SCHEDULE, max_time_s=100.0)
+    res = fly(vehicle, env, schedule=short)
+    assert res.status_names().tolist() == ["max_time"]
+    assert np.isfinite(res.columns["apogee_altitude_m"][0])
+    assert np.isfinite(res.columns["landing_ballistic_time_s"][0])
+    assert np.isnan(res.columns["landing_main_time_s"][0])
+    assert np.isnan(res.columns["landing_drogue_time_s"][0])
+    tiny = dataclasses.replace(flight.DEFAULT_SCHEDULE, max_time_s=1.0)
+    res = fly(vehicle, env, schedule=tiny, n=2)
+    assert res.status_names().tolist() == ["max_time"] * 2
+    assert np.all(np.isnan(res.columns["apogee_time_s"]))
+
+
+# ---------------------------------------------------------------------------------------------
+# 10. WGS84 landing points
+
+
+def test_landing_lat_lon_are_the_enu_points_on_wgs84():
+    vehicle, env = example("calisto.toml", "spaceport-america.toml")
+    res = fly(vehicle, env, _take(_perturbed(3), slice(None)) | {"dry_mass_kg": 16.241})
+    for s in SCENARIOS:
+        e, n = res.columns[f"landing_{s}_east_m"], res.columns[f"landing_{s}_north_m"]
+        lat, lon, _ = geo.enu_to_geodetic(e, n, 0.0, env.latitude_deg, env.longitude_deg,
+                                          env.elevation_m)
+        np.testing.assert_allclose(res.columns[f"landing_{s}_lat_deg"], lat, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(res.columns[f"landing_{s}_lon_deg"], lon, rtol=0, atol=1e-12)
+        # and back, on the tangent plane (up = 0)
+        h = geo.enu_to_geodetic(e, n, 0.0, env.latitude_deg, env.longitude_deg,
+                                env.elevation_m)[2]
+        e2, n2, u2 = geo.geodetic_to_enu(lat, lon, h, env.latitude_deg, env.longitude_deg,
+                                         env.elevation_m)
+        np.testing.assert_allclose(e2, e, atol=1e-6)
+        np.testing.assert_allclose(n2, n, atol=1e-6)
+    # 50 km out, the round trip is still within 0.1 m
+    for east, north in ((50000.0, 0.0), (0.0, -50000.0), (35355.0, 35355.0)):
+        lat, lon, h = geo.enu_to_geodetic(east, north, 0.0, env.latitude_deg,
+                                          env.longitude_deg, env.elevation_m)
+        e2, n2, u2 = geo.geodetic_to_enu(lat, lon, h, env.latitude_deg, env.longitude_deg,
+                                         env.elevation_m)
+        assert math.hypot(e2 - east, n2 - north) < 0.1 and abs(u2) < 0.1
+
+
+# ---------------------------------------------------------------------------------------------
+# 11. the thesis rocket's nominal apogee
+
+
+def test_thesis_rocket_reaches_about_3000_m_at_aksaray():
+    """The thesis's 120 mm rocket flew to about 3000 m AGL (its dry mass is ours, tuned for it)."""
+    vehicle, env = example("thesis-rocket.toml", "aksaray.toml")
+    res = fly(vehicle, env)
+    assert res.status_names().tolist() == ["ok"]
+    assert 2700.0 <= res.columns["apogee_altitude_m"][0] <= 3300.0
+
+
+# ---------------------------------------------------------------------------------------------
+# 12. turbulence
+
+
+def test_turbulence_moves_landings_and_zero_turbulence_changes_nothing():
+    vehicle, env = example("thesis-rocket.toml", "aksaray.toml")
+    n, k = 3, env.turbulence_grid().size
+    rng = np.random.default_rng(7)
+    te, tn = (rng.normal(0.0, 1.0, (n, k)) for _ in range(2))
+    base = fly(vehicle, env, n=n)
+    zero = fly(vehicle, env, n=n, turbulence=(np.zeros((n, k)), np.zeros((n, k))))
+    columns_equal(base, zero)
+    turb = fly(vehicle, env, n=n, turbulence=(te, tn))
+    assert turb.status_names().tolist() == ["ok"] * n
+    for s in SCENARIOS:
+        moved = np.hypot(turb.columns[f"landing_{s}_east_m"] - base.columns[f"landing_{s}_east_m"],
+                         turb.columns[f"landing_{s}_north_m"]
+                         - base.columns[f"landing_{s}_north_m"])
+        assert np.all(moved > 1.0), (s, moved)
+    # each rocket has its own profile: three rockets, three landings
+    assert np.unique(turb.columns["landing_main_east_m"]).size == n
+    with pytest.raises(ValueError, match="turbulence"):
+        fly(vehicle, env, n=n, turbulence=(te[:, :-1], tn[:, :-1]))
