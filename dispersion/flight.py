@@ -595,9 +595,12 @@ class Flight:
         burning = t < a["t_burn"]
         if burning.any():
             bs = a["burn_time_scale"]
-            k = np.searchsorted(self._knots, t / bs, side="right")
-            knot = self._knots[np.minimum(k, self._knots.size - 1)] * bs
-            cand = np.where(k < self._knots.size, knot, a["t_burn"])
+            knots = self._knots
+            k = np.searchsorted(knots, t / bs, side="right")
+            # t / bs can round an ulp below the knot the last step ended on: skip that knot
+            k = np.where(knots[np.minimum(k, knots.size - 1)] * bs <= t, k + 1, k)
+            knot = knots[np.minimum(k, knots.size - 1)] * bs
+            cand = np.where(k < knots.size, knot, a["t_burn"])
             nxt = np.where(burning, np.minimum(cand, a["t_burn"]), nxt)
         for key in ("open1", "open2"):
             o = a[key]
@@ -645,7 +648,9 @@ class Flight:
             nxt = self._time_events(rows)
             clipped = t + h >= nxt
             h = np.where(clipped, nxt - t, h)
-            h = np.where(active, h, 0.0)
+            # every flying row advances: a zero step (a time event rounded onto the row's own
+            # clock) would otherwise repeat forever
+            h = np.where(active, np.maximum(h, 1e-9), 0.0)
             y1 = self._rk_step(t, y, h, rows, k1)
             t1 = np.where(clipped & active, nxt, t + h)
             self.steps += n_active
