@@ -32,7 +32,8 @@ def _parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="fly a Monte Carlo run and write results/<run-id>/")
     r.add_argument("rocket", nargs="?", help="rocket TOML (default: the thesis rocket)")
     r.add_argument("site", nargs="?", help="site TOML (default: Hisar range, Aksaray)")
-    r.add_argument("-n", type=int, default=1000, help="number of rockets (default 1000)")
+    r.add_argument("-n", type=int, default=5000, help="number of rockets (default 5000: "
+                   "enough to show P(outside) < 1e-3 at 95%% confidence when none lands outside)")
     r.add_argument("--seed", type=int, help="root seed (default: fresh entropy, recorded)")
     r.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     r.add_argument("--chunk-size", type=int, default=2000, help="rockets per chunk and part "

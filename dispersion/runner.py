@@ -261,7 +261,7 @@ def _parallel(jobs: int, backend: str, scheduler: str | None):
     return joblib.parallel_config(backend="loky", n_jobs=jobs), None
 
 
-def run(rocket_path=None, site_path=None, n: int = 1000, seed: int | None = None, jobs: int = 1,
+def run(rocket_path=None, site_path=None, n: int = 5000, seed: int | None = None, jobs: int = 1,
         chunk_size: int = DEFAULT_CHUNK, out_dir="results", run_id: str | None = None,
         resume: bool = False, sampler: str = "random", wind_file=None, backend: str = "loky",
         scheduler: str | None = None, report: bool = True, progress: bool | None = None,
