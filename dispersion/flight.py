@@ -195,6 +195,7 @@ class Environment:
     turbulence_length_m: float = 0.0
     grid_step_m: float = 10.0
     grid_top_m: float = 60000.0
+    turbulence_top_m: float = 30000.0
     gravity_override_mps2: float | None = None  # tests: constant gravity
     coriolis: bool = True
     table: np.ndarray = field(init=False, repr=False)
@@ -247,9 +248,10 @@ class Environment:
 
     def turbulence_grid(self) -> np.ndarray:
         """Altitudes AGL at which per-rocket turbulence is drawn: 1/8 of the correlation length,
-        at most 50 m apart, up to 30 km (constant above)."""
+        at most 50 m apart, up to ``turbulence_top_m`` (the perturbation holds its last value
+        above)."""
         step = min(50.0, self.turbulence_length_m / 8.0)
-        return np.arange(int(30000.0 / step) + 1) * step
+        return np.arange(int(math.ceil(self.turbulence_top_m / step)) + 1) * step
 
 
 def wind_from_file(path, ground_elevation_m):
@@ -379,7 +381,12 @@ class Flight:
             if te.shape != (n, self.turb_grid.size) or tn.shape != te.shape:
                 raise ValueError(f"turbulence must be two arrays of shape "
                                  f"{(n, self.turb_grid.size)}, got {te.shape}, {tn.shape}")
-            self.turb = (te, tn)
+            # flat value and slope arrays so one 1-D `take` per quantity does the gather
+            k = self.turb_grid.size
+            slopes = [np.concatenate([np.diff(x, axis=1), np.zeros((n, 1))], axis=1)
+                      for x in (te, tn)]
+            self._turb = [x.ravel() for x in (te, slopes[0], tn, slopes[1])]
+            self._turb_k = k
         self.record = record
         self.tracks: list = []
         m = vehicle.motor
@@ -412,10 +419,9 @@ class Flight:
         x = np.clip(up / (grid[1] - grid[0]), 0.0, grid.size - 1.000001)
         i = np.fmax(x, 0.0).astype(np.intp)  # NaN height: see _lookup
         f = x - i
-        te, tn = self.turb
-        e = te[rocket, i] * (1 - f) + te[rocket, i + 1] * f
-        n = tn[rocket, i] * (1 - f) + tn[rocket, i + 1] * f
-        return e, n
+        flat = rocket * self._turb_k + i
+        te, se, tn, sn = self._turb
+        return te.take(flat) + f * se.take(flat), tn.take(flat) + f * sn.take(flat)
 
     @staticmethod
     def _canopy(a):

@@ -14,8 +14,10 @@ Everything that can be wrong with the inputs is checked before the run directory
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import json
+import math
 import os
 import re
 import sys
@@ -64,6 +66,14 @@ def load_inputs(rocket_path=None, site_path=None, wind_file=None) -> Inputs:
     vehicle = flight.Vehicle.from_config(rocket)
     wind_path = Path(wind_file).resolve() if wind_file is not None else None
     env = flight.Environment.from_config(site, wind_path)
+    if env.turbulence_std_mps > 0:
+        # Draw turbulence only as high as rockets go: to twice the nominal apogee (and at least
+        # 2 km); above, each rocket's perturbation keeps its last value. The top is a function
+        # of the configs alone, so runs stay reproducible.
+        apogee = flight.fly(vehicle, env, n=1).columns["apogee_altitude_m"][0]
+        top = 1000.0 * math.ceil(max(2.0 * apogee, 2000.0) / 1000.0) if np.isfinite(apogee) \
+            else env.turbulence_top_m
+        env = dataclasses.replace(env, turbulence_top_m=min(top, env.turbulence_top_m))
     return Inputs(rocket, site, vehicle, env, wind_path)
 
 
