@@ -348,7 +348,7 @@ def test_constant_thrust_rail_exit_speed(tmp_path):
                                           ("calisto.toml", "spaceport-america.toml")])
 def test_halving_every_step_moves_apogee_and_landings_little(rocket, site):
     """SPEC 2: halving the step changes the nominal apogee by < 0.1 % and every landing point
-    by < 1 m (observed: ~1e-6 and a few cm)."""
+    by < 1 m (observed: 2.5e-6 and 0.21 m for the thesis rocket, 7e-7 and 0.05 m for Calisto)."""
     vehicle, env = example(rocket, site)
     coarse = fly(vehicle, env)
     fine = fly(vehicle, env, schedule=flight.DEFAULT_SCHEDULE.scaled(0.5))
