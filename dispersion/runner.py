@@ -258,17 +258,35 @@ def _check_resume(manifest: dict, inputs: Inputs, path: Path, entropy, sampler, 
 
 
 def _parallel(jobs: int, backend: str, scheduler: str | None):
-    """The joblib configuration for the run's workers, and the Dask client to close after."""
+    """The joblib configuration for the run's workers, and what to close after (or None)."""
     import joblib
 
     if backend == "dask":
         from dask.distributed import Client, LocalCluster
 
         # A new Client becomes the default, which joblib's dask backend then uses.
-        client = Client(scheduler) if scheduler else Client(LocalCluster(
-            n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None))
-        return joblib.parallel_config(backend="dask"), client
+        # (the client must exist before the joblib configuration that looks it up)
+        if scheduler:
+            client = Client(scheduler)
+            return joblib.parallel_config(backend="dask"), client
+        # Client.close() leaves a cluster it was handed running: close ours too, or every run
+        # leaves a scheduler and `jobs` worker processes behind in the calling process.
+        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        closer = _ClientAndCluster(Client(cluster), cluster)
+        return joblib.parallel_config(backend="dask"), closer
     return joblib.parallel_config(backend="loky", n_jobs=jobs), None
+
+
+class _ClientAndCluster:
+    def __init__(self, client, cluster):
+        self.client, self.cluster = client, cluster
+
+    def close(self):
+        try:
+            self.client.close()
+        finally:
+            self.cluster.close()
 
 
 def run(rocket_path=None, site_path=None, n: int = 5000, seed: int | None = None, jobs: int = 1,
