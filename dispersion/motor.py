@@ -425,16 +425,7 @@ def _load_rasp(path: Path, name: str | None, propellant_mass_kg: float | None) -
                 f" thrust data) {_NO_HEADER_HINT}"
             )
         t, f = headerless.arrays(f"line {headerless_line}")
-        return Motor(
-            name=name if name is not None else path.stem,
-            diameter_m=None,
-            length_m=None,
-            propellant_mass_kg=propellant_mass_kg,
-            total_mass_kg=None,
-            time_s=t,
-            thrust_n=f,
-            source=path,
-        )
+        return _bare_motor(path, name, propellant_mass_kg, t, f)
     if not motors:
         raise ConfigError(
             f"{path}: no motor found (empty or comments only); expected a RASP header line"
@@ -624,16 +615,14 @@ def _load_csv(path: Path, name: str | None, propellant_mass_kg: float | None) ->
             f" (one header line allowed)"
         )
     t, f = curve.arrays(f"line {first}")
-    return Motor(
-        name=name if name is not None else path.stem,
-        diameter_m=None,
-        length_m=None,
-        propellant_mass_kg=propellant_mass_kg,
-        total_mass_kg=None,
-        time_s=t,
-        thrust_n=f,
-        source=path,
-    )
+    return _bare_motor(path, name, propellant_mass_kg, t, f)
+
+
+def _bare_motor(path: Path, name, propellant_mass_kg: float, t, f) -> Motor:
+    """A motor known only by its thrust curve and the rocket file's propellant mass."""
+    return Motor(name=name if name is not None else path.stem, diameter_m=None, length_m=None,
+                 propellant_mass_kg=propellant_mass_kg, total_mass_kg=None, time_s=t,
+                 thrust_n=f, source=path)
 
 
 __all__ = ["Motor", "load_motor", "ACCEPTED_FORMATS"]

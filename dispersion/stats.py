@@ -694,14 +694,14 @@ def _json_clean(obj):
     return obj
 
 
-def atomic_write_text(path, text):
-    """Write text to path via a temporary file in the same directory and os.replace."""
+def atomic_write_bytes(path, data):
+    """Write bytes to path via a temporary file in the same directory and os.replace."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
         os.chmod(tmp, 0o644)  # mkstemp creates 0600; outputs are meant to be shared
         os.replace(tmp, path)
     except BaseException:
@@ -712,22 +712,9 @@ def atomic_write_text(path, text):
         raise
 
 
-def atomic_write_bytes(path, data):
-    """Binary counterpart of :func:`atomic_write_text`."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+def atomic_write_text(path, text):
+    """UTF-8 text counterpart of :func:`atomic_write_bytes` (newlines written as is)."""
+    atomic_write_bytes(path, text.encode("utf-8"))
 
 
 def write_summary(run_dir):
