@@ -978,7 +978,30 @@ class Flight:
         return result
 
 
+#: Rockets integrated together at most; larger N is flown in batches of this size, so working
+#: memory stays flat as N grows (a rocket flies the same in any batch: see the tests).
+MAX_BATCH = 8192
+
+
 def fly(vehicle, env, params=None, turbulence=None, schedule=DEFAULT_SCHEDULE, record=False,
-        n=None) -> FlightResult:
-    """Fly N rockets (see :class:`Flight`) and return their outputs."""
-    return Flight(vehicle, env, params, turbulence, schedule, record, n).run()
+        n=None, max_batch: int = MAX_BATCH) -> FlightResult:
+    """Fly N rockets (see :class:`Flight`) and return their outputs.
+
+    N above ``max_batch`` is flown in consecutive batches whose outputs are concatenated; the
+    working arrays, about 2 kB per rocket, never hold more than one batch.
+    """
+    params = dict(params or {})
+    if n is None:
+        n = max([np.size(v) for v in params.values()] + [1])
+    if n <= max_batch or record:
+        return Flight(vehicle, env, params, turbulence, schedule, record, n).run()
+    parts = []
+    for lo in range(0, n, max_batch):
+        sl = slice(lo, min(lo + max_batch, n))
+        sub = {k: (np.asarray(v)[sl] if np.ndim(v) else v) for k, v in params.items()}
+        turb = None if turbulence is None else tuple(np.asarray(x)[sl] for x in turbulence)
+        parts.append(Flight(vehicle, env, sub, turb, schedule, False, sl.stop - lo).run())
+    return FlightResult({k: np.concatenate([p.columns[k] for p in parts]) for k in
+                         parts[0].columns},
+                        np.concatenate([p.status for p in parts]), None,
+                        sum(p.steps for p in parts))
