@@ -250,6 +250,8 @@ class Environment:
         """Altitudes AGL at which per-rocket turbulence is drawn: 1/8 of the correlation length,
         at most 50 m apart, up to ``turbulence_top_m`` (the perturbation holds its last value
         above)."""
+        if self.turbulence_length_m <= 0:
+            return np.zeros(0)
         step = min(50.0, self.turbulence_length_m / 8.0)
         return np.arange(int(math.ceil(self.turbulence_top_m / step)) + 1) * step
 

@@ -40,6 +40,7 @@ PHYSICAL_BOUNDS = {
     "drogue_delay_s": (0.0, math.inf, True),
     "main_delay_s": (0.0, math.inf, True),
     "main_deploy_altitude_m": (0.0, math.inf, False),
+    "drogue_deploy_altitude_m": (0.0, math.inf, False),
     "rail_elevation_deg": (0.0, 90.0, False),
     "rail_azimuth_deg": (-math.inf, math.inf, True),
     "wind_speed_scale": (0.0, math.inf, True),
