@@ -1,0 +1,220 @@
+"""The command line (dispersion.cli, SPEC 3.1): exit codes, one-line errors, fly/stats/report/check.
+
+Everything runs in-process through ``cli.main(argv)`` (which returns the exit code), except
+``python -m dispersion --version``.
+"""
+
+import json
+import re
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from dispersion import __version__, cli
+
+ROOT = Path(__file__).resolve().parents[1]
+MOTOR = (ROOT / "dispersion" / "data" / "motors" / "AeroTech_M1845NT.eng").resolve()
+TRAJECTORY_COLUMNS = ["time_s", "east_m", "north_m", "altitude_m", "speed_mps", "mach",
+                      "accel_mps2", "mass_kg", "thrust_n", "drag_n", "phase"]
+
+
+def thesis_rocket_text():
+    """configs/thesis-rocket.toml with its motor path made absolute (so it can move)."""
+    text = (ROOT / "configs" / "thesis-rocket.toml").read_text()
+    return re.sub(r'(?m)^file = ".*"', f'file = "{MOTOR.as_posix()}"', text)
+
+
+def drop_table(text, table):
+    """TOML text without ``[table]`` and its keys."""
+    return re.sub(rf"(?ms)^\[{re.escape(table)}\][^\n]*\n.*?(?=^\[|\Z)", "", text)
+
+
+def one_error_line(capsys):
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+# --------------------------------------------------------------------------------------------
+# bad input: exit 2, one line naming the flag or file, nothing written
+
+
+def _bad_rocket(tmp_path):
+    text = thesis_rocket_text().replace('[rocket]\n', '[rocket]\ncolour = "red"\n', 1)
+    path = tmp_path / "bad-key.toml"
+    path.write_text(text)
+    return path
+
+
+BAD_RUNS = [
+    (["-n", "0"], "-n"),
+    (["-n", "abc"], "-n"),
+    (["--jobs", "0"], "--jobs"),
+    (["--chunk-size", "0"], "--chunk-size"),
+    (["--seed", "-1"], "--seed"),
+    (["--sampler", "foo"], "--sampler"),
+    (["--backend", "foo"], "--backend"),
+    (["--run-id", "../x"], "--run-id"),
+    (["--run-id", "."], "--run-id"),
+    (["--run-id", ".."], "--run-id"),
+    (["--run-id", "a/b"], "--run-id"),
+    (["--run-id", ""], "--run-id"),
+    (["--resume"], "--resume"),
+    (["--frobnicate"], "--frobnicate"),
+    (["{tmp}/missing-rocket.toml"], "missing-rocket.toml"),
+    (["{bad}"], "colour"),
+    (["--wind", "{tmp}/no-such-wind.csv"], "no-such-wind.csv"),
+]
+
+
+@pytest.mark.parametrize("args, names", BAD_RUNS, ids=[" ".join(a) or "empty" for a, _ in BAD_RUNS])
+def test_bad_run_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, names):
+    bad = _bad_rocket(tmp_path)
+    out = tmp_path / "out"
+    argv = ["run"] + [a.format(tmp=tmp_path, bad=bad) for a in args] + ["--out", str(out)]
+    assert cli.main(argv) == 2
+    line = one_error_line(capsys)
+    assert line.startswith("dispersion: error: ")
+    assert names in line, line
+    if names == "colour":
+        assert "bad-key.toml" in line and "[rocket]" in line, line
+    assert not out.exists(), "bad input created the --out directory"
+
+
+def test_fly_out_must_be_csv_or_parquet(tmp_path, capsys):
+    target = tmp_path / "x.txt"
+    assert cli.main(["fly", "--out", str(target)]) == 2
+    assert "x.txt" in one_error_line(capsys)
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_command_is_required(capsys):
+    assert cli.main([]) == 2
+    assert "command" in one_error_line(capsys)
+
+
+def test_version_through_python_m():
+    done = subprocess.run([sys.executable, "-m", "dispersion", "--version"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == f"dispersion {__version__}"
+
+
+# --------------------------------------------------------------------------------------------
+# fly
+
+
+def test_fly_prints_events_and_writes_csv_and_parquet(tmp_path, capsys):
+    csv, parquet = tmp_path / "traj" / "nominal.csv", tmp_path / "nominal.parquet"
+    assert cli.main(["fly", "--out", str(csv)]) == 0
+    text = capsys.readouterr().out
+    assert re.search(r"^event\s+time \[s\]\s+details$", text, re.M), text
+    for event in ("rail exit", "burnout", "max Mach", "apogee", "main opens", "landing main",
+                  "landing drogue", "landing ballistic"):
+        assert re.search(rf"^{event}\s", text, re.M), event
+    apogee = float(re.search(r"^apogee\s+[\d.]+\s+([\d.]+) m AGL", text, re.M).group(1))
+    assert 2500 < apogee < 3500  # the thesis rocket flies to about 3000 m AGL
+    assert cli.main(["fly", "--out", str(parquet)]) == 0
+    capsys.readouterr()
+    a, b = pd.read_csv(csv), pd.read_parquet(parquet)
+    for df in (a, b):
+        assert set(TRAJECTORY_COLUMNS) <= set(df.columns)
+        assert len(df) > 50
+        t = df["time_s"].to_numpy()
+        assert 0.0 <= t[0] < 0.5 and np.all(np.diff(t) >= 0)  # starts at liftoff
+        assert df["altitude_m"].iloc[0] == pytest.approx(0.0, abs=1e-9)
+        # ends on the ground (the landing is located inside the last step: to a few mm)
+        assert df["altitude_m"].iloc[-1] == pytest.approx(0.0, abs=0.01)
+        assert df["phase"].iloc[-1] == "landed"
+        assert df["altitude_m"].max() == pytest.approx(apogee, abs=0.1)
+        assert {"rail", "powered", "coast"} <= set(df["phase"])
+        assert (df["mass_kg"] > 0).all() and (df["thrust_n"] >= 0).all()
+    assert list(a.columns) == list(b.columns)
+    for name in TRAJECTORY_COLUMNS[:-1]:
+        np.testing.assert_allclose(a[name], b[name], rtol=1e-12, atol=1e-12, err_msg=name)
+    assert a["phase"].tolist() == b["phase"].tolist()
+    assert not [p for p in tmp_path.rglob(".*")], "temporary file left behind"
+
+
+# --------------------------------------------------------------------------------------------
+# stats, report, check on a small default run (the thesis rocket at Aksaray)
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cli")
+    assert cli.main(["run", "-n", "60", "--chunk-size", "30", "--seed", "5", "--out", str(out),
+                     "--run-id", "r", "--no-report"]) == 0
+    return out / "r"
+
+
+def test_stats_json_is_valid_json(run_dir, capsys):
+    assert cli.main(["stats", str(run_dir), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["run_id"] == "r" and summary["samples"] == 60
+    assert set(summary["landing"]) == {"main", "drogue", "ballistic"}
+    assert cli.main(["stats", str(run_dir)]) == 0
+    assert "apogee" in capsys.readouterr().out
+
+
+def test_report_writes_html_kml_and_geojson(run_dir, capsys):
+    names = ("report.html", "landing.kml", "landing.geojson")
+    assert not any((run_dir / n).exists() for n in names)  # the run had --no-report
+    assert cli.main(["report", str(run_dir)]) == 0
+    capsys.readouterr()
+    html = (run_dir / "report.html").read_text(encoding="utf-8")
+    assert html.lstrip().lower().startswith("<!doctype html") and "</html>" in html
+    ET.parse(run_dir / "landing.kml")
+    geo = json.loads((run_dir / "landing.geojson").read_text())
+    assert geo["type"] == "FeatureCollection" and geo["features"]
+
+
+def test_check_go_and_no_go(run_dir, capsys):
+    summary = json.loads((run_dir / "summary.json").read_text())
+    outside = summary["landing"]["main"]["outside_range"]
+    assert outside["count"] == 0  # the Aksaray box holds every landing of this run
+    # With none of N = 60 outside, the 95 % upper bound is 1 - 0.05^(1/60) = 4.9e-2 (about 3/N):
+    # a threshold above it is go, one below it no-go, however far inside the landings are.
+    assert outside["upper_95"] == pytest.approx(1 - 0.05 ** (1 / 60), rel=1e-6)
+    assert cli.main(["check", str(run_dir), "--max-outside", "0.5"]) == 0
+    assert "GO" in capsys.readouterr().out
+    for threshold in ("1e-9", "0"):
+        assert cli.main(["check", str(run_dir), "--max-outside", threshold]) == 3
+        assert "NO-GO" in capsys.readouterr().out
+    # the default 1e-3 needs N >= 2995 with none outside, and says so
+    assert cli.main(["check", str(run_dir)]) == 3
+    assert "N >= 2995" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("value", ["2", "-0.1", "nan", "abc"])
+def test_check_threshold_must_be_a_probability(run_dir, capsys, value):
+    assert cli.main(["check", str(run_dir), "--max-outside", value]) == 2
+    assert "--max-outside" in one_error_line(capsys)
+
+
+@pytest.mark.parametrize("command", ["stats", "report", "check"])
+def test_not_a_run_directory(tmp_path, capsys, command):
+    assert cli.main([command, str(tmp_path / "nope")]) == 2
+    assert "nope" in one_error_line(capsys)
+    assert not (tmp_path / "nope").exists()
+
+
+def test_check_without_a_range_boundary_is_exit_2(tmp_path, capsys):
+    site = drop_table((ROOT / "sites" / "aksaray.toml").read_text(), "range")
+    assert "boundary_deg" not in site
+    (tmp_path / "site.toml").write_text(site)
+    (tmp_path / "rocket.toml").write_text(thesis_rocket_text())
+    out = tmp_path / "runs"
+    assert cli.main(["run", str(tmp_path / "rocket.toml"), str(tmp_path / "site.toml"), "-n", "1",
+                     "--chunk-size", "1", "--seed", "1", "--out", str(out), "--run-id", "open",
+                     "--no-report"]) == 0
+    capsys.readouterr()
+    assert cli.main(["check", str(out / "open")]) == 2
+    assert "boundary" in capsys.readouterr().out
