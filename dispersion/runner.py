@@ -383,7 +383,9 @@ def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, job
     import joblib
 
     by_index = {c["index"]: c for c in manifest["chunks"]}
-    calls = (joblib.delayed(run_chunk)(inputs, str(run_dir), run_id, entropy, c["index"],
+    # absolute: a worker of a remote Dask cluster (--scheduler) has a working directory of its own
+    where = str(Path(run_dir).resolve())
+    calls = (joblib.delayed(run_chunk)(inputs, where, run_id, entropy, c["index"],
                                        c["rows"], c["index"] * chunk_size, sampler)
              for c in todo)
 
