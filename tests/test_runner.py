@@ -295,3 +295,21 @@ def test_no_uncertainty_gives_identical_rows_and_zero_size_ellipses(tmp_path):
         assert blk["ellipses"][0]["center_east_m"] == \
             pytest.approx(df[f"landing_{scen}_east_m"].iloc[0], rel=1e-12)
         assert blk["outside_range"]["count"] == 0
+
+
+def test_workers_get_an_absolute_run_directory(tmp_path, monkeypatch):
+    """A worker of a remote Dask cluster has its own working directory: a relative --out must
+    reach it resolved, or parts land (or fail to land) under the worker's directory."""
+    seen = []
+    real = runner.run_chunk
+
+    def spy(inputs, run_dir, *args):
+        seen.append(run_dir)
+        return real(inputs, run_dir, *args)
+
+    monkeypatch.setattr(runner, "run_chunk", spy)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", "-n", "1", "--chunk-size", "1", "--seed", "1", "--out", "rel",
+                     "--run-id", "x", "--no-report"]) == 0
+    assert seen == [str((tmp_path / "rel" / "x").resolve())]
+    assert len(parts(tmp_path / "rel" / "x")) == 1
