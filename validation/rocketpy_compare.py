@@ -48,9 +48,11 @@ import dataclasses
 import datetime
 import json
 import math
+import os
 import platform
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +64,7 @@ try:
     import rocketpy
     from rocketpy import Environment as RpyEnvironment
     from rocketpy import Flight as RpyFlight
+    from rocketpy import PointMassMotor, PointMassRocket
     from rocketpy import Rocket as RpyRocket
     from rocketpy import SolidMotor
 except ImportError as exc:  # pragma: no cover - depends on the interpreter
@@ -119,7 +122,14 @@ def rpy_motor():
     )
 
 
-def rpy_calisto(scenario="main", cant_deg=0.0):
+def _chute_kwargs(canopy_m):
+    # RocketPy adds the air in the canopy to the mass under a parachute: about
+    # rho 2/3 pi r^2 h (porosity 0.0432 makes the coefficient ~1), 6-7 kg for the example's
+    # r = h = 1.5 m on both canopies. dispersion has no added mass.
+    return dict(sampling_rate=105, lag=1.5, radius=canopy_m, height=canopy_m, porosity=0.0432)
+
+
+def rpy_calisto(scenario="main", cant_deg=0.0, canopy_m=1.5):
     """RocketPy's Calisto; ``scenario`` picks the parachutes (main: drogue + main)."""
     rocket = RpyRocket(
         radius=127 / 2000,
@@ -137,7 +147,25 @@ def rpy_calisto(scenario="main", cant_deg=0.0):
     rocket.add_trapezoidal_fins(n=4, root_chord=0.120, tip_chord=0.060, span=0.110,
                                 position=-1.04956, cant_angle=cant_deg)
     rocket.add_tail(top_radius=0.0635, bottom_radius=0.0435, length=0.060, position=-1.194656)
-    chute = dict(sampling_rate=105, lag=1.5, radius=1.5, height=1.5, porosity=0.0432)
+    chute = _chute_kwargs(canopy_m)
+    if scenario == "main":
+        rocket.add_parachute(name="main", cd_s=10.0, trigger=800, **chute)
+    if scenario in ("main", "drogue"):
+        rocket.add_parachute(name="drogue", cd_s=1.0, trigger="apogee", **chute)
+    return rocket
+
+
+def rpy_point_mass(scenario="main", weathercock_coeff=100.0, canopy_m=1.5):
+    """RocketPy's own 3-DoF model of Calisto: a PointMassRocket whose body axis (and thrust)
+    turns toward the relative wind at ``weathercock_coeff * sin(misalignment)`` rad/s. Large
+    coefficients approach dispersion's zero-angle-of-attack model. No rail buttons, so RocketPy's
+    rail exit is after the full rail length, as in dispersion."""
+    rocket = PointMassRocket(radius=127 / 2000, mass=14.426, center_of_mass_without_motor=0,
+                             power_off_drag=str(DRAG_OFF), power_on_drag=str(DRAG_ON),
+                             weathercock_coeff=weathercock_coeff)
+    rocket.add_motor(PointMassMotor(thrust_source=str(MOTOR_FILE), dry_mass=1.815,
+                                    propellant_initial_mass=2.956, burn_time=3.9), position=0)
+    chute = _chute_kwargs(canopy_m)
     if scenario == "main":
         rocket.add_parachute(name="main", cd_s=10.0, trigger=800, **chute)
     if scenario in ("main", "drogue"):
@@ -150,12 +178,22 @@ def _ascent_max(func, t_end):
     return float(np.max(src[src[:, 0] <= t_end, 1]))
 
 
-def rpy_fly(env, inclination_deg, scenario="main"):
-    """One RocketPy flight to the ground; returns (metrics, wall seconds, Flight)."""
-    rocket = rpy_calisto(scenario)
+def rpy_fly(env, inclination_deg, scenario="main", point_mass=False, weathercock_coeff=100.0,
+            canopy_m=1.5):
+    """One RocketPy flight to the ground; returns (metrics, wall seconds, Flight).
+
+    ``point_mass``: RocketPy's 3-DoF mode (:func:`rpy_point_mass`) instead of the 6-DoF Calisto.
+    """
+    if point_mass:
+        rocket, mode = rpy_point_mass(scenario, weathercock_coeff, canopy_m), "3 DOF"
+    else:
+        rocket, mode = rpy_calisto(scenario, canopy_m=canopy_m), "6 DOF"
     t0 = time.perf_counter()
-    f = RpyFlight(rocket=rocket, environment=env, rail_length=RAIL_LENGTH_M,
-                  inclination=inclination_deg, heading=HEADING_DEG, max_time=1200)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # "point-mass model detected"
+        f = RpyFlight(rocket=rocket, environment=env, rail_length=RAIL_LENGTH_M,
+                      inclination=inclination_deg, heading=HEADING_DEG, max_time=1200,
+                      simulation_mode=mode)
     wall = time.perf_counter() - t0
     elev = env.elevation
     m = {
@@ -170,7 +208,9 @@ def rpy_fly(env, inclination_deg, scenario="main"):
         "landing_time_s": float(f.t_final),
         "landing_east_m": float(f.x_impact),
         "landing_north_m": float(f.y_impact),
-        "landing_speed_mps": float(abs(f.impact_velocity)),
+        # RocketPy's impact_velocity is the vertical component only; this is the full
+        # ground-relative speed, as dispersion's landing_*_speed_mps
+        "landing_speed_mps": float(np.linalg.norm(np.asarray(f.impact_state[3:6], float))),
         "effective_1rl_m": float(f.effective_1rl),
     }
     return m, wall, f
@@ -221,15 +261,20 @@ def _fmt(x, digits=2):
 
 
 def run_case(title, inclination_deg, wind_speed=0.0, wind_from=0.0, results=None):
-    """Fly one case in both programs and print its table; returns a dict for the JSON dump."""
+    """Fly one case in both programs and print its tables; returns a dict for the JSON dump.
+
+    Columns: RocketPy 6-DoF (the reference), RocketPy's 3-DoF point mass with fast
+    weathercocking (the same model class as dispersion), dispersion, and dispersion with the
+    rail shortened to RocketPy's effective rail length.
+    """
     we, wn = wind_mod.components_from(wind_speed, wind_from)
     we, wn = float(np.asarray(we)), float(np.asarray(wn))
     env_r = rpy_environment(wind_u=we, wind_v=wn)
-    rpy = {}
-    walls = {}
+    r6, r3, walls = {}, {}, {}
     for s in SCENARIOS:
-        rpy[s], walls[s], flight = rpy_fly(env_r, inclination_deg, s)
-    rl_eff = rpy["main"]["effective_1rl_m"]
+        r6[s], walls[s], _ = rpy_fly(env_r, inclination_deg, s)
+        r3[s], _, _ = rpy_fly(env_r, inclination_deg, s, point_mass=True)
+    rl_eff = r6["main"]["effective_1rl_m"]
     vehicle = disp_vehicle()
     disp = disp_fly(vehicle, disp_environment(inclination_deg, wind_speed, wind_from))
     disp_eff = disp_fly(vehicle, disp_environment(inclination_deg, wind_speed, wind_from,
@@ -237,49 +282,60 @@ def run_case(title, inclination_deg, wind_speed=0.0, wind_from=0.0, results=None
 
     print(f"\n=== {title}: inclination {inclination_deg:g} deg, wind "
           f"{wind_speed:g} m/s from {wind_from:g} deg (u={we:+.2f}, v={wn:+.2f}) ===")
-    print(f"RocketPy effective rail length (CoM travel to rail exit) = {rl_eff:.3f} m")
-    head = f"{'quantity':<28}{'RocketPy':>11}{'dispersion':>12}{'diff':>10}" \
-           f"{'disp @rl_eff':>14}{'diff':>10}"
+    print(f"RocketPy 6-DoF effective rail length (CoM travel to rail exit) = {rl_eff:.3f} m; "
+          f"3-DoF point mass and dispersion: {RAIL_LENGTH_M} m")
+    print("d6 = dispersion - RocketPy 6-DoF, d3 = dispersion - RocketPy 3-DoF (relative % or "
+          "absolute)")
+    head = (f"{'quantity':<26}{'RPy 6DoF':>10}{'RPy 3DoF':>10}{'disp':>10}{'d6':>9}{'d3':>9}"
+            f"{'disp@rl_eff':>12}{'d6':>9}")
     print(head)
     print("-" * len(head))
     table = []
     for label, rk, dk, kind in ROWS:
-        a, b, b2 = rpy["main"][rk], disp[dk], disp_eff[dk]
-        if kind == "rel":
-            d1 = f"{100 * (b - a) / a:+.2f}%"
-            d2 = f"{100 * (b2 - a) / a:+.2f}%"
-        else:
-            d1, d2 = f"{b - a:+.2f}", f"{b2 - a:+.2f}"
-        digits = 3 if "mach" in rk or "time" in rk else 2
-        print(f"{label:<28}{_fmt(a, digits):>11}{_fmt(b, digits):>12}{d1:>10}"
-              f"{_fmt(b2, digits):>14}{d2:>10}")
-        table.append(dict(quantity=label, rocketpy=a, dispersion=b, dispersion_rl_eff=b2))
+        a6, a3, b, b2 = r6["main"][rk], r3["main"][rk], disp[dk], disp_eff[dk]
 
-    print(f"\nlanding points (east, north from the pad [m]); miss = distance between the two;"
-          f" drift = RocketPy's distance from the pad")
-    head = f"{'scenario':<10}{'RocketPy E,N':>20}{'dispersion E,N':>20}{'miss':>8}" \
-           f"{'drift':>8}{'t_land R/d [s]':>18}{'v_land R/d':>14}"
+        def diff(x, ref):
+            if kind == "rel":
+                return f"{100 * (x - ref) / ref:+.2f}%"
+            return f"{x - ref:+.2f}"
+
+        digits = 3 if "mach" in rk or "time" in rk else 2
+        print(f"{label:<26}{_fmt(a6, digits):>10}{_fmt(a3, digits):>10}{_fmt(b, digits):>10}"
+              f"{diff(b, a6):>9}{diff(b, a3):>9}{_fmt(b2, digits):>12}{diff(b2, a6):>9}")
+        table.append(dict(quantity=label, rocketpy_6dof=a6, rocketpy_3dof=a3, dispersion=b,
+                          dispersion_rl_eff=b2))
+
+    print("\nlanding points, east,north from the pad [m]; miss = distance to RocketPy 6-DoF's;"
+          " descent = landing minus apogee point")
+    head = (f"{'scenario':<10}{'RPy 6DoF':>16}{'RPy 3DoF':>16}{'dispersion':>16}"
+            f"{'miss 3D':>8}{'miss d':>8}{'descent 6D':>16}{'descent d':>16}"
+            f"{'t_land 6D/d':>14}{'v_land 6D/d':>13}")
     print(head)
     print("-" * len(head))
     landings = []
     for s in SCENARIOS:
-        r = rpy[s]
+        a, c = r6[s], r3[s]
         de, dn = disp[f"landing_{s}_east_m"], disp[f"landing_{s}_north_m"]
-        miss = math.hypot(de - r["landing_east_m"], dn - r["landing_north_m"])
-        drift = math.hypot(r["landing_east_m"], r["landing_north_m"])
+        ae, an = a["landing_east_m"], a["landing_north_m"]
+        miss_d = math.hypot(de - ae, dn - an)
+        miss_3 = math.hypot(c["landing_east_m"] - ae, c["landing_north_m"] - an)
+        desc6 = (ae - a["apogee_east_m"], an - a["apogee_north_m"])
+        descd = (de - disp["apogee_east_m"], dn - disp["apogee_north_m"])
         dt, dv = disp[f"landing_{s}_time_s"], disp[f"landing_{s}_speed_mps"]
-        print(f"{s:<10}{r['landing_east_m']:>10.1f},{r['landing_north_m']:>9.1f}"
-              f"{de:>10.1f},{dn:>9.1f}{miss:>8.1f}{drift:>8.1f}"
-              f"{r['landing_time_s']:>9.1f}/{dt:<8.1f}{r['landing_speed_mps']:>6.1f}/{dv:<6.1f}")
-        landings.append(dict(scenario=s, rocketpy_east=r["landing_east_m"],
-                             rocketpy_north=r["landing_north_m"], disp_east=de, disp_north=dn,
-                             miss_m=miss, rocketpy_time=r["landing_time_s"], disp_time=dt,
-                             rocketpy_speed=r["landing_speed_mps"], disp_speed=dv))
-    # apogee agreement of the other scenarios' RocketPy runs (the ascent is the same rocket)
-    spread = [rpy[s]["apogee_altitude_m"] for s in SCENARIOS]
-    print(f"\nRocketPy apogee AGL in its three runs (main/drogue/ballistic rockets): "
+        print(f"{s:<10}{ae:>8.1f},{an:>7.1f}{c['landing_east_m']:>8.1f},{c['landing_north_m']:>7.1f}"
+              f"{de:>8.1f},{dn:>7.1f}{miss_3:>8.1f}{miss_d:>8.1f}"
+              f"{desc6[0]:>8.1f},{desc6[1]:>7.1f}{descd[0]:>8.1f},{descd[1]:>7.1f}"
+              f"{a['landing_time_s']:>7.1f}/{dt:<6.1f}{a['landing_speed_mps']:>6.1f}/{dv:<6.1f}")
+        landings.append(dict(scenario=s, rocketpy_6dof=(ae, an),
+                             rocketpy_3dof=(c["landing_east_m"], c["landing_north_m"]),
+                             dispersion=(de, dn), miss_m=miss_d, miss_3dof_m=miss_3,
+                             descent_6dof=desc6, descent_dispersion=descd,
+                             rocketpy_time=a["landing_time_s"], disp_time=dt,
+                             rocketpy_speed=a["landing_speed_mps"], disp_speed=dv))
+    spread = [r6[s]["apogee_altitude_m"] for s in SCENARIOS]
+    print("\nRocketPy 6-DoF apogee AGL in its three runs (main/drogue/ballistic rockets): "
           + ", ".join(f"{x:.2f}" for x in spread) + " m")
-    print("RocketPy wall time per flight [s]: "
+    print("RocketPy 6-DoF wall time per flight [s]: "
           + ", ".join(f"{s} {walls[s]:.2f}" for s in SCENARIOS))
     out = dict(title=title, inclination_deg=inclination_deg, wind_speed_mps=wind_speed,
                wind_from_deg=wind_from, effective_1rl_m=rl_eff, table=table, landings=landings,
@@ -289,16 +345,63 @@ def run_case(title, inclination_deg, wind_speed=0.0, wind_from=0.0, results=None
     return out
 
 
+def explanations():
+    """Two checks behind the differences the case tables show.
+
+    1. Weathercocking rate. dispersion turns thrust onto the air-relative velocity at once (zero
+       angle of attack). RocketPy's 3-DoF point mass turns its body axis toward the relative wind
+       at ``k sin(misalignment)`` rad/s; large k is dispersion's model, and the k that reproduces
+       the 6-DoF flight says how fast the real (6-DoF) Calisto weathercocks.
+    2. Parachute added mass. RocketPy adds ~rho 2/3 pi r^2 h to the mass under a canopy; with a
+       negligible canopy size RocketPy's 3-DoF descent should match dispersion's.
+    """
+    print("\n=== explanations ===")
+    print("1. weathercocking rate, 5 m/s from 270 deg, 85 deg rail (main scenario):")
+    env_w = rpy_environment(wind_u=5.0)
+    ref, _, _ = rpy_fly(env_w, 85.0, "main")
+    disp = disp_fly(disp_vehicle(), disp_environment(85.0, 5.0, 270.0))
+    print(f"{'model':<34}{'apogee AGL':>11}{'apogee E':>10}{'landing E,N':>18}")
+    print(f"{'RocketPy 6-DoF':<34}{ref['apogee_altitude_m']:>11.1f}{ref['apogee_east_m']:>10.1f}"
+          f"{ref['landing_east_m']:>10.1f},{ref['landing_north_m']:>7.1f}")
+    scan = []
+    for k in (1.0, 2.5, 5.0, 20.0, 100.0):
+        m, _, _ = rpy_fly(env_w, 85.0, "main", point_mass=True, weathercock_coeff=k)
+        scan.append(dict(k=k, apogee=m["apogee_altitude_m"], apogee_east=m["apogee_east_m"],
+                         landing=(m["landing_east_m"], m["landing_north_m"])))
+        print(f"{f'RocketPy 3-DoF, k = {k:g} 1/s':<34}{m['apogee_altitude_m']:>11.1f}"
+              f"{m['apogee_east_m']:>10.1f}{m['landing_east_m']:>10.1f},{m['landing_north_m']:>7.1f}")
+    print(f"{'dispersion (k = infinity)':<34}{disp['apogee_altitude_m']:>11.1f}"
+          f"{disp['apogee_east_m']:>10.1f}{disp['landing_main_east_m']:>10.1f},"
+          f"{disp['landing_main_north_m']:>7.1f}")
+    print("\n2. parachute added mass, still air, 85 deg rail, drogue scenario: drift from apogee to"
+          " landing [m north]")
+    env_s = rpy_environment()
+    disp_s = disp_fly(disp_vehicle(), disp_environment(85.0))
+    rows = []
+    for canopy in (1.5, 0.05):
+        for pm in (False, True):
+            m, _, _ = rpy_fly(env_s, 85.0, "drogue", point_mass=pm, canopy_m=canopy)
+            d = m["landing_north_m"] - m["apogee_north_m"]
+            rows.append(dict(point_mass=pm, canopy_m=canopy, descent_north=d))
+            print(f"  RocketPy {'3' if pm else '6'}-DoF, canopy r = h = {canopy:g} m: {d:7.2f}")
+    d = disp_s["landing_drogue_north_m"] - disp_s["apogee_north_m"]
+    print(f"  dispersion (no added mass):          {d:7.2f}")
+    return dict(weathercock_scan=scan, added_mass=rows, dispersion_descent_north=d)
+
+
 # ---------------------------------------------------------------------------------------------
 # Timing
 
 
-def timing(n=1000, repeats=3, rpy_repeats=3):
-    """RocketPy seconds per full flight (drogue + main, to the ground) against dispersion ms
-    per rocket for N perturbed rockets (ascent + all three descents, and main only)."""
+def timing(n=1000, repeats=3, rpy_repeats=5):
+    """RocketPy seconds per full flight (drogue + main, to the ground; 6-DoF and 3-DoF) against
+    dispersion ms per rocket for N perturbed rockets (ascent + all three descents, and main
+    only). RocketPy's time is the ``Flight(...)`` call alone (rocket and motor built before)."""
     env_r = rpy_environment()
-    rpy_walls = [rpy_fly(env_r, 85.0, "main")[1] for _ in range(rpy_repeats)]
-    rpy_s = float(np.median(rpy_walls))
+    rpy = {}
+    for label, pm in (("6-DoF", False), ("3-DoF point mass", True)):
+        walls = [rpy_fly(env_r, 85.0, "main", point_mass=pm)[1] for _ in range(rpy_repeats)]
+        rpy[label] = dict(median_s=float(np.median(walls)), walls_s=walls)
 
     vehicle = disp_vehicle()
     env = disp_environment(85.0)
@@ -309,7 +412,7 @@ def timing(n=1000, repeats=3, rpy_repeats=3):
               "rail_elevation_deg": np.minimum(rng.normal(85.0, 1.0, n), 90.0),
               "rail_azimuth_deg": rng.normal(0.0, 3.0, n)}
     fly(vehicle, env, {k: v[:10] for k, v in params.items()})  # warm-up
-    out = {}
+    disp = {}
     for label, veh in (("all 3 scenarios", vehicle),
                        ("main only", dataclasses.replace(vehicle, scenarios=("main",)))):
         walls = []
@@ -317,16 +420,18 @@ def timing(n=1000, repeats=3, rpy_repeats=3):
             t0 = time.perf_counter()
             fly(veh, env, params)
             walls.append(time.perf_counter() - t0)
-        out[label] = 1000.0 * min(walls) / n
-    print(f"\n=== timing (this machine: {platform.processor() or platform.machine()}, "
-          f"{platform.python_implementation()} {platform.python_version()}) ===")
-    print(f"RocketPy {rocketpy_version()}: one Calisto flight to the ground (drogue + main), "
-          f"median of {rpy_repeats}: {rpy_s:.2f} s")
-    for label, ms in out.items():
+        disp[label] = 1000.0 * min(walls) / n
+    print(f"\n=== timing (this machine: {platform.machine()}, {os.cpu_count()} CPUs, "
+          f"{platform.python_implementation()} {platform.python_version()}, one process) ===")
+    for label, r in rpy.items():
+        print(f"RocketPy {rocketpy_version()} {label}: one Calisto flight to the ground "
+              f"(drogue + main), median of {rpy_repeats}: {r['median_s']:.3f} s")
+    ref = rpy["6-DoF"]["median_s"]
+    for label, ms in disp.items():
         print(f"dispersion, N={n} perturbed rockets, {label}, best of {repeats}: "
-              f"{ms:.3f} ms per rocket  -> {1000 * rpy_s / ms:,.0f}x RocketPy per flight")
-    return dict(rocketpy_s_per_flight=rpy_s, rocketpy_walls=rpy_walls, n=n,
-                dispersion_ms_per_rocket=out)
+              f"{ms:.3f} ms per rocket -> {1000 * ref / ms:,.0f}x faster than RocketPy 6-DoF, "
+              f"{1000 * rpy['3-DoF point mass']['median_s'] / ms:,.0f}x its 3-DoF")
+    return dict(rocketpy=rpy, n=n, dispersion_ms_per_rocket=disp)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -411,6 +516,7 @@ def main(argv=None):
         run_case("still air", 90.0, results=results)
         run_case("constant wind", 85.0, wind_speed=5.0, wind_from=270.0, results=results)
         diagnostics()
+        report["explanations"] = explanations()
         report["timing"] = timing(args.n)
     if args.json:
         args.json.write_text(json.dumps(report, indent=1, default=float))
