@@ -79,7 +79,7 @@ def load_inputs(rocket_path=None, site_path=None, wind_file=None) -> Inputs:
 
 def check_run_id(run_id: str) -> str:
     """A run id is letters, digits, '-', '_' and '.' only, and not '.' or '..' (SPEC 3.1)."""
-    if not RUN_ID.match(run_id or "") or run_id in (".", ".."):
+    if not RUN_ID.fullmatch(run_id or "") or run_id in (".", ".."):
         raise ConfigError(f"--run-id: {run_id!r} is not a valid run id; use letters, digits, "
                           f"'-', '_' and '.' only")
     return run_id
