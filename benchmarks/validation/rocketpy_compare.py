@@ -35,8 +35,8 @@ Usage (RocketPy lives in its own venv, not the project's)::
 
     python3 -m venv /tmp/rpy && /tmp/rpy/bin/pip install rocketpy==1.13.0
     /tmp/rpy/bin/pip install -e /work/main
-    /tmp/rpy/bin/python validation/rocketpy_compare.py            # all cases, timing, diagnostics
-    /tmp/rpy/bin/python validation/rocketpy_compare.py --quick    # still air 85 deg only, no timing
+    /tmp/rpy/bin/python benchmarks/validation/rocketpy_compare.py            # all cases, timing, diagnostics
+    /tmp/rpy/bin/python benchmarks/validation/rocketpy_compare.py --quick    # still air 85 deg only, no timing
 
 Without RocketPy importable it prints why and exits 0.
 """
@@ -57,7 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))  # run from a checkout even if dispersion is not installed
 
 try:
@@ -504,7 +504,7 @@ def main(argv=None):
         print(f"rocketpy is not importable ({_IMPORT_ERROR}); skipping the RocketPy comparison.\n"
               "Install it in a separate venv: python3 -m venv /tmp/rpy && "
               "/tmp/rpy/bin/pip install rocketpy==1.13.0 && /tmp/rpy/bin/pip install -e .\n"
-              "then run: /tmp/rpy/bin/python validation/rocketpy_compare.py")
+              "then run: /tmp/rpy/bin/python benchmarks/validation/rocketpy_compare.py")
         return 0
     print(f"RocketPy {rocketpy_version()} vs dispersion, {datetime.date.today().isoformat()}, "
           f"numpy {np.__version__}")
