@@ -66,6 +66,8 @@ BAD_RUNS = [
     (["--run-id", ".."], "--run-id"),
     (["--run-id", "a/b"], "--run-id"),
     (["--run-id", ""], "--run-id"),
+    (["--run-id", "..\n"], "--run-id"),  # '$' alone would let a final newline through
+    (["--run-id", "a b"], "--run-id"),
     (["--resume"], "--resume"),
     (["--frobnicate"], "--frobnicate"),
     (["{tmp}/missing-rocket.toml"], "missing-rocket.toml"),
@@ -74,7 +76,7 @@ BAD_RUNS = [
 ]
 
 
-@pytest.mark.parametrize("args, names", BAD_RUNS, ids=[" ".join(a) or "empty" for a, _ in BAD_RUNS])
+@pytest.mark.parametrize("args, names", BAD_RUNS, ids=[repr(" ".join(a)) for a, _ in BAD_RUNS])
 def test_bad_run_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, names):
     bad = _bad_rocket(tmp_path)
     out = tmp_path / "out"
