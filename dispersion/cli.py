@@ -32,17 +32,18 @@ def _parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="fly a Monte Carlo run and write results/<run-id>/")
     r.add_argument("rocket", nargs="?", help="rocket TOML (default: the thesis rocket)")
     r.add_argument("site", nargs="?", help="site TOML (default: Hisar range, Aksaray)")
-    r.add_argument("-n", type=int, default=5000, help="number of rockets (default 5000: "
-                   "enough to show P(outside) < 1e-3 at 95%% confidence when none lands outside)")
+    r.add_argument("-n", type=int, help="number of rockets (default 5000: enough to show "
+                   "P(outside) < 1e-3 at 95%% confidence when none lands outside)")
     r.add_argument("--seed", type=int, help="root seed (default: fresh entropy, recorded)")
     r.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    r.add_argument("--chunk-size", type=int, default=2000, help="rockets per chunk and part "
-                   "file (default 2000); the run's content depends on it")
+    r.add_argument("--chunk-size", type=int, help="rockets per chunk and part file "
+                   "(default 4000); the run's content depends on it")
     r.add_argument("--out", default="results", help="parent directory of runs (default "
                    "results/)")
     r.add_argument("--run-id", help="run id (default: UTC time and a config hash)")
-    r.add_argument("--resume", action="store_true", help="finish the run --run-id")
-    r.add_argument("--sampler", default="random", help="random | lhs | sobol")
+    r.add_argument("--resume", action="store_true", help="finish the run --run-id (files, "
+                   "-n, --chunk-size and --sampler default to the run's own)")
+    r.add_argument("--sampler", help="random (default) | lhs | sobol")
     r.add_argument("--wind", help="wind file for this run: CSV profile or Wyoming sounding")
     r.add_argument("--backend", default="loky", help="loky (local processes) | dask")
     r.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
@@ -171,6 +172,7 @@ def _cmd_stats(args) -> int:
 def _cmd_report(args) -> int:
     from dispersion import report, stats
 
+    _check_probability(args.max_outside)
     run_dir = _run_dir(args.run_dir)
     summary = stats.write_summary(run_dir)
     path = report.write_report(run_dir, summary, max_outside=args.max_outside)
@@ -178,12 +180,16 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _check_probability(value: float) -> float:
+    if not 0.0 <= value <= 1.0:
+        raise ConfigError(f"--max-outside: must be a probability in [0, 1], got {value!r}")
+    return value
+
+
 def _cmd_check(args) -> int:
     from dispersion import stats
 
-    if not 0.0 <= args.max_outside <= 1.0:
-        raise ConfigError(f"--max-outside: must be a probability in [0, 1], got "
-                          f"{args.max_outside!r}")
+    _check_probability(args.max_outside)
     code, lines = stats.check(_run_dir(args.run_dir), args.max_outside)
     for line in lines:
         print(line)

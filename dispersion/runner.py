@@ -34,7 +34,8 @@ from dispersion.errors import ConfigError
 
 RUN_ID = re.compile(r"^[A-Za-z0-9_.\-]+$")
 PART = "part-{:05d}.parquet"
-DEFAULT_CHUNK = 2000
+DEFAULT_N = 5000
+DEFAULT_CHUNK = 4000  # ~230 MB per worker; per-step overhead is amortised over more rockets
 
 
 @dataclass(frozen=True)
@@ -289,16 +290,45 @@ class _ClientAndCluster:
             self.cluster.close()
 
 
-def run(rocket_path=None, site_path=None, n: int = 5000, seed: int | None = None, jobs: int = 1,
-        chunk_size: int = DEFAULT_CHUNK, out_dir="results", run_id: str | None = None,
-        resume: bool = False, sampler: str = "random", wind_file=None, backend: str = "loky",
-        scheduler: str | None = None, report: bool = True, progress: bool | None = None,
-        echo=print) -> Path:
+def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None = None,
+        jobs: int = 1, chunk_size: int | None = None, out_dir="results",
+        run_id: str | None = None, resume: bool = False, sampler: str | None = None,
+        wind_file=None, backend: str = "loky", scheduler: str | None = None, report: bool = True,
+        progress: bool | None = None) -> Path:
     """Fly a Monte Carlo run and write ``out_dir/<run_id>/`` (SPEC 3.4). Returns the run dir.
 
-    Raises ConfigError (nothing written) for bad inputs; KeyboardInterrupt leaves a resumable
-    run.
+    ``n``, ``chunk_size``, ``sampler`` default to 5000, 4000 and ``random``; when resuming, what
+    is not given (the rocket and site files included) is taken from the run's manifest, and what
+    is given must match it. Raises ConfigError (nothing written) for bad inputs;
+    KeyboardInterrupt leaves a resumable run.
     """
+    if resume and run_id is None:
+        raise ConfigError("--resume: needs the --run-id of the run to resume")
+    if run_id is not None:
+        check_run_id(run_id)
+    out_dir = Path(out_dir)
+    manifest = None
+    if resume:
+        manifest_path = out_dir / run_id / "manifest.json"
+        if not manifest_path.is_file():
+            raise ConfigError(f"{manifest_path}: cannot resume: no such run")
+        try:
+            manifest = json.loads(manifest_path.read_text())
+            recorded = (manifest["samples"], manifest["chunk_size"], manifest["sampler"],
+                        manifest["rocket"]["path"], manifest["site"]["path"],
+                        (manifest.get("wind_file") or {}).get("path"))
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ConfigError(f"{manifest_path}: cannot resume: unreadable manifest ({exc!r})") \
+                from None
+        n = recorded[0] if n is None else n
+        chunk_size = recorded[1] if chunk_size is None else chunk_size
+        sampler = recorded[2] if sampler is None else sampler
+        rocket_path = rocket_path or recorded[3]
+        site_path = site_path or recorded[4]
+        wind_file = wind_file or recorded[5]
+    n = DEFAULT_N if n is None else n
+    chunk_size = DEFAULT_CHUNK if chunk_size is None else chunk_size
+    sampler = sampler or "random"
     if n < 1:
         raise ConfigError(f"-n: the number of rockets must be at least 1, got {n}")
     if chunk_size < 1:
@@ -311,10 +341,6 @@ def run(rocket_path=None, site_path=None, n: int = 5000, seed: int | None = None
         raise ConfigError(f"--backend: {backend!r} is not one of loky, dask")
     if seed is not None and seed < 0:
         raise ConfigError(f"--seed: must be a non-negative integer, got {seed}")
-    if resume and run_id is None:
-        raise ConfigError("--resume: needs the --run-id of the run to resume")
-    if run_id is not None:
-        check_run_id(run_id)
     inputs = load_inputs(rocket_path, site_path, wind_file)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
@@ -324,13 +350,6 @@ def run(rocket_path=None, site_path=None, n: int = 5000, seed: int | None = None
     manifest_path = run_dir / "manifest.json"
 
     if resume:
-        if not manifest_path.is_file():
-            raise ConfigError(f"{manifest_path}: cannot resume: no such run")
-        try:
-            manifest = json.loads(manifest_path.read_text())
-        except (OSError, ValueError) as exc:
-            raise ConfigError(f"{manifest_path}: cannot resume: unreadable manifest ({exc})") \
-                from None
         _check_resume(manifest, inputs, manifest_path, seed, sampler, n, chunk_size)
         entropy = manifest["seed_entropy"]
     else:

@@ -313,3 +313,15 @@ def test_workers_get_an_absolute_run_directory(tmp_path, monkeypatch):
                      "--run-id", "x", "--no-report"]) == 0
     assert seen == [str((tmp_path / "rel" / "x").resolve())]
     assert len(parts(tmp_path / "rel" / "x")) == 1
+
+
+def test_resume_takes_files_size_chunks_and_sampler_from_the_manifest(tmp_path, root):
+    rocket, site = root / "configs" / "calisto.toml", root / "sites" / "spaceport-america.toml"
+    args = (rocket, site, "-n", 30, "--chunk-size", 10, "--sampler", "lhs", "--seed", 5)
+    whole = run_cli(tmp_path, *args, "--run-id", "whole")
+    cut = run_cli(tmp_path, *args, "--run-id", "cut")
+    (cut / "samples" / "part-00001.parquet").unlink()
+    # nothing but --resume and the run id: the rest comes from the manifest
+    assert cli.main(["run", "--resume", "--run-id", "cut", "--out", str(tmp_path),
+                     "--no-report"]) == 0
+    pd.testing.assert_frame_equal(frame(whole), frame(cut), check_exact=True)
