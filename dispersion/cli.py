@@ -207,7 +207,12 @@ def main(argv=None) -> int:
     except ConfigError as exc:
         print(f"dispersion: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("dispersion: interrupted; finished chunks are kept: rerun with --resume "
-              "--run-id to complete the run", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        run_dir = getattr(exc, "run_dir", None)
+        if run_dir is None:
+            print("dispersion: interrupted", file=sys.stderr)
+        else:
+            print(f"dispersion: interrupted; the finished chunks are kept in {run_dir}: "
+                  f"`dispersion run --resume --run-id {run_dir.name} --out {run_dir.parent}` "
+                  f"completes the run", file=sys.stderr)
         return 130

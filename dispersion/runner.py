@@ -38,6 +38,14 @@ DEFAULT_N = 5000
 DEFAULT_CHUNK = 4000  # ~230 MB per worker; per-step overhead is amortised over more rockets
 
 
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a run: the finished chunks are on disk and the run can be resumed."""
+
+    def __init__(self, run_dir: Path):
+        super().__init__(str(run_dir))
+        self.run_dir = Path(run_dir)
+
+
 @dataclass(frozen=True)
 class Inputs:
     """Everything a run flies, loaded and checked: configs, vehicle, environment."""
@@ -385,6 +393,8 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         if todo:
             _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs,
                         backend, scheduler, manifest, manifest_path, bar, t0, wall_before)
+    except KeyboardInterrupt:
+        raise RunInterrupted(run_dir) from None
     finally:
         bar.close()
     manifest["wall_time_s"] = wall_before + time.perf_counter() - t0

@@ -9,6 +9,7 @@ import re
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
+import time
 from pathlib import Path
 
 import numpy as np
@@ -220,3 +221,24 @@ def test_check_without_a_range_boundary_is_exit_2(tmp_path, capsys):
     capsys.readouterr()
     assert cli.main(["check", str(out / "open")]) == 2
     assert "boundary" in capsys.readouterr().out
+
+
+def test_ctrl_c_stops_cleanly_and_the_run_resumes(tmp_path):
+    import signal as sig
+
+    cmd = [sys.executable, "-m", "dispersion", "run", "-n", "3000", "--chunk-size", "200",
+           "--seed", "2", "--run-id", "cc", "--out", str(tmp_path), "--no-report"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: sig.signal(sig.SIGINT, sig.SIG_DFL))
+    samples = tmp_path / "cc" / "samples"
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(samples.glob("part-*.parquet"))) < 1:
+        time.sleep(0.05)
+    proc.send_signal(sig.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "--resume --run-id cc" in err and "Traceback" not in err
+    assert len(list(samples.glob("part-*.parquet"))) < 15
+    assert cli.main(["run", "--resume", "--run-id", "cc", "--out", str(tmp_path),
+                     "--no-report"]) == 0
+    assert len(list(samples.glob("part-*.parquet"))) == 15
