@@ -8,8 +8,8 @@ import json
 import re
 import subprocess
 import sys
-import xml.etree.ElementTree as ET
 import time
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np

@@ -436,6 +436,10 @@ def test_a_batch_flies_exactly_as_each_rocket_alone():
     order = [6, 2, 4, 0]
     sub = fly(vehicle, env, _take(params, order))
     columns_equal(batch, sub, order, slice(None))
+    # and cut into batches of at most 3, as fly() does above MAX_BATCH
+    cut = fly(vehicle, env, params, max_batch=3)
+    columns_equal(batch, cut, slice(None), slice(None))
+    assert cut.steps == batch.steps
 
 
 def test_nonfinite_rocket_is_flagged_and_leaves_the_others_alone():
