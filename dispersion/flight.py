@@ -400,15 +400,23 @@ class Flight:
         self._nh = env.table.shape[1]
         # one contiguous value and slope array per quantity: `take` on 1-D arrays is the
         # cheapest gather numpy has (5x a 2-D fancy index here)
-        self._tab = [np.ascontiguousarray(row) for row in env.table]
-        self._slope = [np.ascontiguousarray(np.append(np.diff(row), 0.0)) for row in env.table]
+        # Looked up: density, speed of sound, wind east, wind north, and the viscosity only for
+        # a drag model that uses the Reynolds number. Gravity is exactly quadratic in height
+        # (the WGS84 free-air form), so it is evaluated, not looked up.
+        self._needs_reynolds = not isinstance(vehicle.drag, aero.TableDrag)
+        rows = [0, 1, 4, 5] + ([2] if self._needs_reynolds else [])
+        self._tab = [np.ascontiguousarray(env.table[r]) for r in rows]
+        self._slope = [np.ascontiguousarray(np.append(np.diff(env.table[r]), 0.0)) for r in rows]
+        h3 = np.array([0.0, 0.5, 1.0]) * env.grid_top_m
+        g3 = np.interp(h3, env.grid(), env.table[3])
+        self._gravity = np.polyfit(h3, g3, 2)  # [C, B, A]: g = A + h (B + C h)
         self.steps = 0
         self._descent = False
 
     # -- forces ---------------------------------------------------------------------------
 
     def _lookup(self, up):
-        """Environment table at heights ``up`` [m]: (rho, a, mu, g, wind_e, wind_n)."""
+        """Environment at heights ``up`` [m]: rho, a, wind_e, wind_n (and mu, if needed)."""
         x = np.clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
         # A NaN height (a rocket gone non-finite within a stage) must not index out of the
         # table: fmax sends it to row 0 and f = x - i keeps it NaN, so the row ends `nonfinite`.
@@ -462,7 +470,10 @@ class Flight:
         """dy/dt for the given rows: (6, M). With ``extras``, also the recorded quantities."""
         a = rows.a
         v = y[3:6]
-        rho, sound, mu, g, we, wn = self._lookup(y[2])
+        looked = self._lookup(y[2])
+        rho, sound, we, wn = looked[:4]
+        c2, c1, c0 = self._gravity
+        g = c0 + y[2] * (c1 + c2 * y[2])
         scale = a["wind_speed_scale"]
         we, wn = (scale * (a["wind_cos"] * we + a["wind_sin"] * wn),
                   scale * (-a["wind_sin"] * we + a["wind_cos"] * wn))
@@ -482,7 +493,8 @@ class Flight:
             mass = a["dry_mass_kg"] + motor.propellant_mass(t, ts, bs)
         else:
             thrust, mass = np.zeros_like(t), a["dry_mass_kg"]
-        cda = self.vehicle.drag.cd(mach, rho * vair / mu, powered) * (
+        reynolds = rho * vair / looked[4] if self._needs_reynolds else None
+        cda = self.vehicle.drag.cd(mach, reynolds, powered) * (
             a["cd_scale"] * self.vehicle.reference_area_m2)
         if self._descent:
             area = self._canopy_area(t, a)
