@@ -17,7 +17,6 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import json
-import math
 import os
 import re
 import sys
@@ -76,14 +75,22 @@ def load_inputs(rocket_path=None, site_path=None, wind_file=None) -> Inputs:
     wind_path = Path(wind_file).resolve() if wind_file is not None else None
     env = flight.Environment.from_config(site, wind_path)
     if env.turbulence_std_mps > 0:
-        # Draw turbulence only as high as rockets go: to twice the nominal apogee (and at least
-        # 2 km); above, each rocket's perturbation keeps its last value. The top is a function
-        # of the configs alone, so runs stay reproducible.
-        apogee = flight.fly(vehicle, env, n=1).columns["apogee_altitude_m"][0]
-        top = 1000.0 * math.ceil(max(2.0 * apogee, 2000.0) / 1000.0) if np.isfinite(apogee) \
-            else env.turbulence_top_m
-        env = dataclasses.replace(env, turbulence_top_m=min(top, env.turbulence_top_m))
+        env = dataclasses.replace(env, turbulence_top_m=turbulence_top(vehicle, env))
     return Inputs(rocket, site, vehicle, env, wind_path)
+
+
+def turbulence_top(vehicle: flight.Vehicle, env: flight.Environment) -> float:
+    """Height to which per-rocket turbulence is drawn [m]: a bound on any rocket's apogee.
+
+    The vacuum apogee of a vertical flight with the whole impulse spent on the dry mass, with
+    20 % margin on the impulse: v = 1.2 I / m_dry, h = v t_burn + v^2 / (2 g). It comes from the
+    configs alone by plain arithmetic, never from a simulated flight, so that the turbulence
+    draws (whose number depends on it) cannot change with the last bits of a trajectory.
+    Above it a rocket keeps its last perturbation. At most ``env.turbulence_top_m``.
+    """
+    v = 1.2 * vehicle.motor.total_impulse_ns / vehicle.dry_mass_kg
+    bound = v * 1.2 * vehicle.motor.burn_time_s + v * v / (2.0 * 9.80665)
+    return min(max(bound, 2000.0), env.turbulence_top_m)
 
 
 def check_run_id(run_id: str) -> str:

@@ -188,12 +188,21 @@ class _Moments:
         self.n = n
         self.min = np.minimum(self.min, x.min(axis=0))
         self.max = np.maximum(self.max, x.max(axis=0))
+        # A coordinate that never varied has its value as mean exactly (a block mean of equal
+        # values can round an ulp off it, and the deviations then are not exactly zero).
+        constant = self.min == self.max
+        self.mean = np.where(constant, self.min, self.mean)
 
     def cov(self):
-        """Sample covariance (ddof = 1); zeros for fewer than two points."""
+        """Sample covariance (ddof = 1); zeros for fewer than two points, and exact zeros for
+        a coordinate that never varied (degenerate clouds are normal input, SPEC 3.4)."""
         if self.n < 2:
             return np.zeros_like(self.m2)
-        return self.m2 / (self.n - 1)
+        c = self.m2 / (self.n - 1)
+        constant = self.min == self.max
+        c[constant, :] = 0.0
+        c[:, constant] = 0.0
+        return c
 
 
 # --------------------------------------------------------------------------------------------
@@ -366,9 +375,10 @@ def _quantiles(values):
     if v.size == 0:
         return {k: None for k in keys}
     q = np.percentile(v, [1, 5, 50, 95, 99])
+    constant = v.min() == v.max()  # numpy's mean of equal values can be an ulp off them
     return {
-        "mean": float(v.mean()),
-        "std": float(v.std(ddof=1)) if v.size > 1 else None,
+        "mean": float(v[0] if constant else v.mean()),
+        "std": (0.0 if constant else float(v.std(ddof=1))) if v.size > 1 else None,
         "min": float(v.min()),
         "p01": float(q[0]),
         "p05": float(q[1]),
