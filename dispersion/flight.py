@@ -524,10 +524,13 @@ class Flight:
             az = az - 2 * (om[0] * v[1] - om[1] * v[0])
         if on_rail.any():
             # On the rail only the component along it acts, and it never pushes the rocket back
-            # down the rail from rest (SPEC 2: no sliding backwards).
+            # down the rail from rest (SPEC 2: no sliding backwards). At liftoff the net force
+            # is zero to rounding; holding the rocket only when it is clearly negative (below
+            # -1e-6 m/s^2) keeps that first decision, and so the flight, from hanging on the
+            # last bit of a sum.
             along = ax * a["rail_e"] + ay * a["rail_n"] + az * a["rail_u"]
             speed = v[0] * a["rail_e"] + v[1] * a["rail_n"] + v[2] * a["rail_u"]
-            along = np.where((speed <= 0) & (along < 0), 0.0, along)
+            along = np.where((speed <= 0) & (along < -1e-6), 0.0, along)
             ax = np.where(on_rail, along * a["rail_e"], ax)
             ay = np.where(on_rail, along * a["rail_n"], ay)
             az = np.where(on_rail, along * a["rail_u"], az)
@@ -587,11 +590,13 @@ class Flight:
     def _hermite_root(g0, d0, g1, d1, h):
         """First root in (0, 1] of the cubic Hermite interpolant of g over a step of size h.
 
-        g0 > 0 >= g1. Newton's method from the secant guess, kept inside the bracket."""
+        g0 > 0 >= g1. Newton's method from the secant guess, kept inside the bracket [lo, hi]
+        (bisection when a Newton step would leave it); a converged iterate stays put, so the
+        result is the root to rounding, not to the bisection's 2^-k."""
         lo, hi = np.zeros_like(g0), np.ones_like(g0)
         with np.errstate(invalid="ignore", divide="ignore"):
             th = np.clip(g0 / (g0 - g1), 0.0, 1.0)
-        for _ in range(8):
+        for _ in range(16):
             t2, t3 = th * th, th * th * th
             val = ((2 * t3 - 3 * t2 + 1) * g0 + (t3 - 2 * t2 + th) * h * d0
                    + (-2 * t3 + 3 * t2) * g1 + (t3 - t2) * h * d1)
@@ -601,8 +606,8 @@ class Flight:
             hi = np.where(val > 0, hi, th)
             with np.errstate(invalid="ignore", divide="ignore"):
                 nxt = th - val / der
-            bad = ~np.isfinite(nxt) | (nxt <= lo) | (nxt >= hi)
-            th = np.where(bad, 0.5 * (lo + hi), nxt)
+            inside = np.isfinite(nxt) & (nxt >= lo) & (nxt <= hi)
+            th = np.where(inside, nxt, 0.5 * (lo + hi))
         return np.clip(th, 1e-12, 1.0)
 
     # -- the integration loop ---------------------------------------------------------------
