@@ -50,6 +50,28 @@ SITE_UNCERTAIN = {
     "wind_from_offset_deg": "deg",
 }
 
+#: (low, high, closed at low) of the values a perturbed parameter can physically take. A
+#: distribution that puts more than OUT_OF_BOUNDS_LIMIT of its mass outside is a config error;
+#: a rare draw outside marks that one rocket `invalid_input`. A rail elevation above 90 deg is a
+#: rail tilted past the vertical, i.e. leaning towards the opposite azimuth.
+PHYSICAL_BOUNDS = {
+    "thrust_scale": (0.0, math.inf, False),
+    "burn_time_scale": (0.0, math.inf, False),
+    "cd_scale": (0.0, math.inf, True),
+    "dry_mass_kg": (0.0, math.inf, False),
+    "drogue_cds_m2": (0.0, math.inf, False),
+    "main_cds_m2": (0.0, math.inf, False),
+    "drogue_delay_s": (0.0, math.inf, True),
+    "main_delay_s": (0.0, math.inf, True),
+    "main_deploy_altitude_m": (0.0, math.inf, False),
+    "drogue_deploy_altitude_m": (0.0, math.inf, False),
+    "rail_elevation_deg": (0.0, 180.0, False),
+    "rail_azimuth_deg": (-math.inf, math.inf, True),
+    "wind_speed_scale": (0.0, math.inf, True),
+    "wind_from_offset_deg": (-math.inf, math.inf, True),
+}
+OUT_OF_BOUNDS_LIMIT = 1e-6
+
 
 # --------------------------------------------------------------------------------------------
 # dataclasses
@@ -360,9 +382,34 @@ def _uncertainty(root: _Table, allowed: dict[str, str], nominal: dict[str, float
                 spec._fail("mode", f"must lie in [low, high] = [{d.low!r}, {d.high!r}], "
                                    f"got {d.mode!r}")
         spec.done()
+        outside = _mass_outside(d, nominal[name], PHYSICAL_BOUNDS[name])
+        if outside > OUT_OF_BOUNDS_LIMIT:
+            low, high, _ = PHYSICAL_BOUNDS[name]
+            spec._fail(None, f"puts {outside:.2g} of its draws outside the physical range "
+                             f"({low:g}, {high:g}) of `{name}`; truncate it with `low`/`high`")
         out.append(d)
     table.done()
     return tuple(out)
+
+
+def _mass_outside(d: Distribution, nominal: float, bounds) -> float:
+    """Probability that a draw of d falls outside (low, high) of ``bounds``."""
+    lo_b, hi_b, _ = bounds
+    if d.dist == "uniform":
+        width = d.high - d.low
+        return (max(0.0, min(lo_b, d.high) - d.low) + max(0.0, d.high - max(hi_b, d.low))) / width
+    if d.dist == "triangular":
+        return 1.0 if d.low < lo_b or d.high > hi_b else 0.0
+    mean = nominal if d.mean is None else d.mean
+
+    def cdf(x):
+        return 0.5 * math.erfc(-(x - mean) / (d.std * math.sqrt(2.0)))
+
+    a = 0.0 if d.low is None else cdf(d.low)
+    b = 1.0 if d.high is None else cdf(d.high)
+    below = max(0.0, min(cdf(lo_b), b) - a) if math.isfinite(lo_b) else 0.0
+    above = max(0.0, b - max(cdf(hi_b), a)) if math.isfinite(hi_b) else 0.0
+    return (below + above) / (b - a) if b > a else 0.0
 
 
 # --------------------------------------------------------------------------------------------

@@ -176,10 +176,13 @@ class Vehicle:
 class Environment:
     """The air and gravity over the pad, tabulated once on a uniform grid of height AGL.
 
-    Flights look up density, speed of sound, viscosity, gravity and the base wind by linear
-    interpolation on this grid (one gather for all quantities), which is several times cheaper
-    than evaluating the models every stage and, at a 10 m spacing, differs from them by less
-    than 1e-6 relative for the atmosphere.
+    Flights look up density, speed of sound, viscosity and the base wind by linear
+    interpolation on this grid, which is several times cheaper than evaluating the models every
+    stage. The spacing is 1 m: the atmosphere would be fine at 10 m (1e-6 relative), but a
+    power-law wind climbs steeply in the first metres, where the rocket leaves the rail and
+    weathercocks, and a 10 m table there moved the default rocket's landing by 45 m. At 1 m the
+    wind at rail-exit height is within 0.5 % of the profile and landings within 0.1 m of a 0.25 m
+    table. Gravity is tabulated too, for reference; the engine evaluates its exact quadratic.
     """
 
     name: str
@@ -193,7 +196,7 @@ class Environment:
     wind: wind_mod.WindProfile
     turbulence_std_mps: float = 0.0
     turbulence_length_m: float = 0.0
-    grid_step_m: float = 10.0
+    grid_step_m: float = 1.0
     grid_top_m: float = 60000.0
     turbulence_top_m: float = 30000.0
     gravity_override_mps2: float | None = None  # tests: constant gravity

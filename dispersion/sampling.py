@@ -24,28 +24,10 @@ import numpy as np
 from scipy import stats
 from scipy.stats import qmc
 
-from dispersion.config import Distribution
+from dispersion.config import PHYSICAL_BOUNDS, Distribution
 
 SAMPLERS = ("random", "lhs", "sobol")
 
-# Values a perturbed parameter must keep for the rocket to make physical sense. A draw outside
-# these (a negative mass from an untruncated normal, say) marks that rocket `invalid_input`.
-PHYSICAL_BOUNDS = {
-    "thrust_scale": (0.0, math.inf, False),
-    "burn_time_scale": (0.0, math.inf, False),
-    "cd_scale": (0.0, math.inf, True),
-    "dry_mass_kg": (0.0, math.inf, False),
-    "drogue_cds_m2": (0.0, math.inf, False),
-    "main_cds_m2": (0.0, math.inf, False),
-    "drogue_delay_s": (0.0, math.inf, True),
-    "main_delay_s": (0.0, math.inf, True),
-    "main_deploy_altitude_m": (0.0, math.inf, False),
-    "drogue_deploy_altitude_m": (0.0, math.inf, False),
-    "rail_elevation_deg": (0.0, 90.0, False),
-    "rail_azimuth_deg": (-math.inf, math.inf, True),
-    "wind_speed_scale": (0.0, math.inf, True),
-    "wind_from_offset_deg": (-math.inf, math.inf, True),
-}
 
 
 def unit_design(sampler: str, n: int, d: int, rng: np.random.Generator) -> np.ndarray:

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from dispersion import config, flight, sampling
+from dispersion import config, flight, runner, sampling
 from dispersion.config import Distribution
+from dispersion.errors import ConfigError
 
 SAMPLERS = sampling.SAMPLERS
 
@@ -162,11 +163,12 @@ def test_unknown_sampler_is_refused():
 def test_physically_valid_flags_negative_mass_and_out_of_range_values():
     params = {
         "dry_mass_kg": np.array([24.4, -0.1, 0.0, 24.4, 24.4, 24.4]),
-        "rail_elevation_deg": np.array([85.0, 85.0, 85.0, 90.5, 85.0, 85.0]),
+        "rail_elevation_deg": np.array([85.0, 85.0, 85.0, 180.5, 85.0, 90.5]),
         "cd_scale": np.array([1.0, 1.0, 1.0, 1.0, np.nan, 0.0]),
     }
     ok = sampling.physically_valid(params, 6)
-    # zero dry mass is not a rocket (open bound); cd_scale 0 is allowed (closed bound)
+    # zero dry mass is not a rocket (open bound); cd_scale 0 is allowed (closed bound); a rail
+    # at 90.5 deg leans past the vertical, which is a rail, but 180.5 deg is not
     assert ok.tolist() == [True, False, False, False, False, True]
     assert sampling.physically_valid({}, 3).tolist() == [True, True, True]
 
@@ -174,3 +176,26 @@ def test_physically_valid_flags_negative_mass_and_out_of_range_values():
 def test_every_perturbable_parameter_has_physical_bounds():
     names = set(config.ROCKET_UNCERTAIN) | set(config.SITE_UNCERTAIN)
     assert names <= set(sampling.PHYSICAL_BOUNDS)
+
+
+def test_a_rail_tilted_past_vertical_leans_the_other_way():
+    """Elevation 90 + x at azimuth a is the rail at 90 - x pointing to a + 180."""
+    inputs = runner.load_inputs()
+    a = flight.fly(inputs.vehicle, inputs.env, {"rail_elevation_deg": 93.0,
+                                                "rail_azimuth_deg": 10.0})
+    b = flight.fly(inputs.vehicle, inputs.env, {"rail_elevation_deg": 87.0,
+                                                "rail_azimuth_deg": 190.0})
+    for name in ("apogee_east_m", "apogee_north_m", "landing_main_east_m"):
+        assert a.columns[name][0] == pytest.approx(b.columns[name][0], rel=1e-9, abs=1e-6)
+
+
+def test_a_spread_that_leaves_the_physical_range_is_a_config_error(tmp_path):
+    rocket = (config.default_rocket_path()).read_text().replace(
+        'file = "motors/', f'file = "{config.default_rocket_path().parent}/motors/')
+    path = tmp_path / "r.toml"
+    path.write_text(rocket + 'main_delay_s = { dist = "normal", std = 0.3 }\n')
+    with pytest.raises(ConfigError, match=r"\[uncertainty.main_delay_s\] puts 0.5 of its draws "
+                                          r"outside the physical range"):
+        config.load_rocket(path)
+    path.write_text(rocket + 'main_delay_s = { dist = "normal", std = 0.3, low = 0.0 }\n')
+    assert config.load_rocket(path).uncertainty[-1].low == 0.0
