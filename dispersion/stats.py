@@ -757,23 +757,39 @@ def verdict(summary, max_outside=1e-3):
         0 go (every flown scenario's ``upper_95`` <= max_outside), 3 no-go (one line per failing
         scenario; a flown scenario with no ok landing fails: nothing is known about it), 2 when the
         site has no boundary.
+
+    Notes
+    -----
+    The verdict is conservative about what the run does not know: an incomplete run (fewer rows
+    than the manifest's N) is no-go, and a rocket with no landing in a scenario (any status but
+    ``ok``) counts as landing outside in that scenario's bound. ``summary.json`` itself keeps
+    the SPEC's statistics over ok rockets.
     """
     if not (summary.get("range") or {}).get("boundary"):
         return 2, ["no range boundary given (site boundary_deg): cannot check go / no-go"]
     failing, passing = [], []
+    expected, rows = summary.get("samples"), summary.get("rows")
+    if expected is not None and rows is not None and rows < expected:
+        failing.append(f"NO-GO run incomplete: {rows} of {expected} rockets flown; finish it "
+                       f"with `dispersion run --resume --run-id {summary.get('run_id')}`")
     for s in summary.get("scenarios") or []:
         blk = (summary.get("landing") or {}).get(s) or {}
         out = blk.get("outside_range")
         if not blk.get("n") or out is None:
             failing.append(f"NO-GO {s}: no ok landing in this scenario, nothing to assess")
             continue
+        unknown = max(0, (rows if rows is not None else out["n"]) - out["n"])
+        upper = (out["upper_95"] if unknown == 0
+                 else clopper_pearson_upper(out["count"] + unknown, out["n"] + unknown))
         line = (
             f"{s}: {out['count']} of {out['n']} landings outside the range "
-            f"(p = {out['probability']:.2e}, 95 % upper bound {out['upper_95']:.2e}"
+            f"(p = {out['probability']:.2e}, 95 % upper bound {upper:.2e}"
+            + (f", counting the {unknown} rockets without a landing as outside" if unknown
+               else "")
         )
-        if out["upper_95"] > max_outside:
+        if upper > max_outside:
             hint = ""
-            if out["count"] == 0 and 0 < max_outside < 1:
+            if out["count"] + unknown == 0 and 0 < max_outside < 1:
                 # smallest N whose zero-hit bound 1 - 0.05^(1/N) is <= max_outside
                 need = math.ceil(math.log(0.05) / math.log1p(-max_outside))
                 hint = f"; too few rockets to show it: zero outside needs N >= {need}"

@@ -366,3 +366,34 @@ def test_no_go_hint_when_run_too_small(tmp_path):
     code, lines = stats.check(run, max_outside=1e-3)
     assert code == 3 and "N >= 2995" in lines[0]
     assert stats.clopper_pearson_upper(0, 2995) <= 1e-3 < stats.clopper_pearson_upper(0, 2994)
+
+
+def _one_scenario_summary(rows, samples, n_ok, count):
+    from dispersion import stats as st
+
+    return {"run_id": "r", "range": {"boundary": True}, "samples": samples, "rows": rows,
+            "scenarios": ["main"],
+            "landing": {"main": {"n": n_ok, "outside_range": {
+                "count": count, "n": n_ok, "probability": count / n_ok,
+                "upper_95": st.clopper_pearson_upper(count, n_ok)}}}}
+
+
+def test_verdict_counts_rockets_without_a_landing_as_outside():
+    from dispersion import stats as st
+
+    # all ok: the run's own bound decides
+    code, lines = st.verdict(_one_scenario_summary(5000, 5000, 5000, 0), 1e-3)
+    assert code == 0
+    # 10 rockets never landed: they count as outside, which turns the verdict
+    code, lines = st.verdict(_one_scenario_summary(5000, 5000, 4990, 0), 1e-3)
+    assert code == 3
+    assert "counting the 10 rockets without a landing as outside" in lines[0]
+    assert f"{st.clopper_pearson_upper(10, 5000):.2e}" in lines[0]
+
+
+def test_verdict_of_an_incomplete_run_is_no_go():
+    from dispersion import stats as st
+
+    code, lines = st.verdict(_one_scenario_summary(3000, 5000, 3000, 0), 0.5)
+    assert code == 3
+    assert lines[0].startswith("NO-GO run incomplete: 3000 of 5000 rockets flown")
