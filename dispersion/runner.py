@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
+import functools
+import hashlib
 import json
 import os
 import re
@@ -62,7 +64,6 @@ class Inputs:
     def digests(self) -> dict:
         d = {"rocket": config.digest(self.rocket), "site": config.digest(self.site)}
         if self.wind_file is not None:
-            import hashlib
             d["wind"] = hashlib.sha256(self.wind_file.read_bytes()).hexdigest()
         return d
 
@@ -77,6 +78,19 @@ def load_inputs(rocket_path=None, site_path=None, wind_file=None) -> Inputs:
     if env.turbulence_std_mps > 0:
         env = dataclasses.replace(env, turbulence_top_m=turbulence_top(vehicle, env))
     return Inputs(rocket, site, vehicle, env, wind_path)
+
+
+@functools.lru_cache(maxsize=1)
+def code_digest() -> str:
+    """SHA-256 of the package's own Python sources: which engine flew a chunk.
+
+    A resumed run must be flown by the same code as its first chunks, or the run would mix two
+    engines' results under one manifest; the version number alone moves too rarely for that.
+    """
+    h = hashlib.sha256()
+    for path in sorted(Path(__file__).resolve().parent.glob("*.py")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
 
 
 def turbulence_top(vehicle: flight.Vehicle, env: flight.Environment) -> float:
@@ -105,7 +119,6 @@ def default_run_id(inputs: Inputs) -> str:
     """UTC timestamp plus a short hash of the configs, e.g. ``20261212T191500Z-3f9a1c2e``."""
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     d = inputs.digests()
-    import hashlib
     short = hashlib.sha256("".join(d[k] for k in sorted(d)).encode()).hexdigest()[:8]
     return f"{stamp}-{short}"
 
@@ -154,6 +167,7 @@ def chunk_table(inputs: Inputs, run_id: str, first_id: int, params, result) -> p
     for name in flight.OUTPUT_COLUMNS:
         cols[name] = pa.array(np.asarray(result.columns[name], dtype=np.float64))
     meta = {"dispersion.run_id": run_id, "dispersion.version": __version__,
+            "dispersion.code_sha256": code_digest(),
             "dispersion.units": json.dumps(column_units(inputs))}
     return pa.table(cols).replace_schema_metadata(meta)
 
@@ -233,6 +247,7 @@ def new_manifest(inputs: Inputs, run_id: str, entropy: int, sampler: str, n: int
         "run_id": run_id,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "version": __version__,
+        "code_sha256": code_digest(),
         "seed_entropy": entropy,
         "sampler": sampler,
         "samples": n,
@@ -259,6 +274,9 @@ def _check_resume(manifest: dict, inputs: Inputs, path: Path, entropy, sampler, 
               ("site config", manifest["site"]["sha256"], digests["site"]),
               ("wind file", (manifest.get("wind_file") or {}).get("sha256"), digests.get("wind")),
               ("sampler", manifest["sampler"], sampler),
+              ("dispersion code (version, sources)",
+               (manifest.get("version"), manifest.get("code_sha256")),
+               (__version__, code_digest())),
               ("samples (-n)", manifest["samples"], n),
               ("chunk size", manifest["chunk_size"], chunk_size)]
     if entropy is not None:

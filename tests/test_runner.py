@@ -325,3 +325,15 @@ def test_resume_takes_files_size_chunks_and_sampler_from_the_manifest(tmp_path, 
     assert cli.main(["run", "--resume", "--run-id", "cut", "--out", str(tmp_path),
                      "--no-report"]) == 0
     pd.testing.assert_frame_equal(frame(whole), frame(cut), check_exact=True)
+
+
+def test_resume_refuses_a_run_started_by_other_code(tmp_path):
+    run = run_cli(tmp_path, "-n", 20, "--chunk-size", 10, "--seed", 1, "--run-id", "old")
+    m = manifest(run)
+    assert m["code_sha256"] == runner.code_digest()
+    m["code_sha256"] = "0" * 64
+    (run / "manifest.json").write_text(json.dumps(m))
+    (run / "samples" / "part-00001.parquet").unlink()
+    code = cli.main(["run", "--resume", "--run-id", "old", "--out", str(tmp_path), "--no-report"])
+    assert code == 2
+    assert not (run / "samples" / "part-00001.parquet").exists()
