@@ -145,8 +145,8 @@ def _cmd_fly(args) -> int:
     if out is not None:
         import pandas as pd
 
-        traj = res.trajectories.get(0)
-        frame = pd.DataFrame(traj)
+        first = inputs.vehicle.scenarios[0]
+        frame = pd.DataFrame(res.trajectories[flight.SCENARIOS.index(first)])
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = out.with_name(f".{out.name}.tmp")
         if out.suffix.lower() == ".csv":
@@ -154,7 +154,7 @@ def _cmd_fly(args) -> int:
         else:
             frame.to_parquet(tmp, index=False)
         tmp.replace(out)
-        print(f"trajectory ({len(frame)} rows, main scenario after apogee): {out}")
+        print(f"trajectory ({len(frame)} rows, {first} scenario after apogee): {out}")
     return 0
 
 

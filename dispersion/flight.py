@@ -663,6 +663,8 @@ class Flight:
             if n_active == 0:
                 break
             if n_active < 0.5 * len(rows):
+                if self.record:  # keep the last state of the rows about to leave
+                    self._track(rows.take(np.flatnonzero(~active)), None, final=True)
                 rows.compact(active)
                 a = rows.a
                 active = np.ones(len(rows), bool)
@@ -760,7 +762,8 @@ class Flight:
             stage = np.where(a["t"] >= a["open2"], 2, np.where(a["t"] >= a["open1"], 1, 0))
             label = np.where(ph == DONE, 6, 3 + stage)
         else:
-            label = np.where(ph == DONE, 7, ph)
+            label = np.where(ph == DONE, np.where(np.isfinite(
+                self.out["apogee_time_s"][a["rocket"]]), 7, 8), ph)
         self.tracks.append({"row": a["row"][live], "t": a["t"][live], "y": rows.y[:, live],
                             "label": label[live],
                             **{k: ex[k][live] for k in ("mach", "accel", "mass", "thrust",
@@ -777,7 +780,9 @@ class Flight:
         t0 = self._liftoff_times(np.sin(el))
         arrays = {
             "t": np.where(np.isfinite(t0), t0, t_burn), "phase": np.full(n, RAIL),
-            "row": np.arange(n),
+            # an ascent shares its id with its rocket's first scenario's descent, so that the
+            # trajectory of that id is one whole flight
+            "row": SCENARIOS.index(self.vehicle.scenarios[0]) * n + np.arange(n),
             "rocket": np.arange(n),
             "rail_e": np.cos(el) * np.sin(az), "rail_n": np.cos(el) * np.cos(az),
             "rail_u": np.sin(el), "wind_cos": np.cos(off), "wind_sin": np.sin(off),
@@ -912,6 +917,12 @@ class Flight:
     def _on_descent_event(self, kind, rows, sel):
         a, out = rows.a, self.out
         if kind == "time":
+            # a rocket so slow it peaked under thrust burns out on the way down
+            burnt = sel & (a["t"] >= a["t_burn"]) & np.isnan(out["burnout_time_s"][a["rocket"]])
+            if burnt.any():
+                r = a["rocket"][burnt]
+                out["burnout_time_s"][r] = a["t_burn"][burnt]
+                out["burnout_altitude_m"][r] = rows.y[2, burnt]
             # main deployment: the step ended on the opening instant
             for k in (1, 2):
                 at = sel & (a["main_slot"] == k) & (a["t"] >= a[f"open{k}"])
@@ -959,6 +970,9 @@ class Flight:
             self._integrate(ascent, self._on_ascent_event)
             descent = self._descent_rows()
             self._descent = True
+            if len(descent):
+                # a canopy opening at apogee itself (no delay) is recorded at its instant
+                self._on_descent_event("time", descent, np.ones(len(descent), bool))
             self._integrate(descent, self._on_descent_event)
         out = self.out
         for scenario in SCENARIOS:
@@ -967,15 +981,15 @@ class Flight:
                                           self.env.longitude_deg, self.env.elevation_m)
             out[f"landing_{scenario}_lat_deg"] = np.where(np.isfinite(e), lat, np.nan)
             out[f"landing_{scenario}_lon_deg"] = np.where(np.isfinite(e), lon, np.nan)
-        # A rocket still "ok" whose every scenario ended without landing did not finish.
         return FlightResult(out, self.status, self._trajectories() if self.record else None,
                             self.steps)
 
     def _trajectories(self):
         """Per row id, a dict of arrays (time_s, east_m, ..., phase) in time order.
 
-        Row r < N is rocket r's ascent followed by its ``main`` descent (they share the id);
-        row s N + r is its descent in scenario ``SCENARIOS[s]``, from apogee.
+        Row s N + r is rocket r's descent in scenario ``SCENARIOS[s]``, from apogee; the
+        ascent shares the id of the rocket's first scenario (``main`` when it has one), so that
+        row is the whole flight.
         """
         if not self.tracks:
             return {}
@@ -987,7 +1001,7 @@ class Flight:
             chutes = self.vehicle.scenario_chutes(SCENARIOS[row // self.n])
             names = np.array(["rail", "powered", "coast", "freefall"]
                              + [c.role for c in chutes] + ["none"] * (2 - len(chutes))
-                             + ["landed", "apogee"], dtype=object)
+                             + ["landed", "apogee", "stopped"], dtype=object)
             m = cols["row"] == row
             order = np.argsort(cols["t"][m], kind="stable")
             yy = y[:, m][:, order]

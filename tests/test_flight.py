@@ -115,9 +115,10 @@ def test_vacuum_coast_is_the_closed_form_parabola(tmp_path):
     assert res.status_names().tolist() == ["ok"]
     assert vehicle.scenarios == ("ballistic",)
 
-    # Row 0 is the ascent (and the main descent, which this rocket has not). The burnout instant
-    # is a time event, so it ends a step and is a recorded sample.
-    ascent = res.trajectories[0]
+    # The ascent shares its id with the rocket's first scenario (ballistic: row 2 N + 0), so
+    # this trajectory is the whole vacuum flight, one parabola after burnout. The burnout
+    # instant is a time event, so it ends a step and is a recorded sample.
+    ascent = res.trajectories[SCENARIOS.index("ballistic")]
     tb, ta = c["burnout_time_s"], c["apogee_time_s"]
     j = int(np.flatnonzero(ascent["time_s"] == tb)[0])
     zb, nb, speed_b = ascent["altitude_m"][j], ascent["north_m"][j], ascent["speed_mps"][j]
@@ -132,8 +133,9 @@ def test_vacuum_coast_is_the_closed_form_parabola(tmp_path):
     v_h = math.sqrt(speed_b**2 - vu_b**2)
     z_apo = zb + vu_b**2 / (2 * G0)
     assert relerr(c["apogee_altitude_m"], z_apo) < 1e-6
+    # (atol: the last sample is the landing, at zero height, where a relative bound is void)
     np.testing.assert_allclose(z_c, zb + vu_b * (t_c - tb) - 0.5 * G0 * (t_c - tb) ** 2,
-                               rtol=1e-6)
+                               rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(s_c, np.hypot(v_h, vu_b - G0 * (t_c - tb)), rtol=1e-6)
     np.testing.assert_allclose(n_c, nb + v_h * (t_c - tb), rtol=1e-6)
     assert relerr(c["apogee_north_m"], nb + v_h * (ta - tb)) < 1e-6
@@ -557,3 +559,36 @@ def test_turbulence_moves_landings_and_zero_turbulence_changes_nothing():
     assert np.unique(turb.columns["landing_main_east_m"]).size == n
     with pytest.raises(ValueError, match="turbulence"):
         fly(vehicle, env, n=n, turbulence=(te[:, :-1], tn[:, :-1]))
+
+
+def test_a_main_opening_at_apogee_is_recorded_at_apogee():
+    """Deploy altitude above apogee and no delay: the main opens at the apogee instant, and the
+    deployment columns say so (not one step later)."""
+    vehicle, env = example("thesis-rocket.toml", "aksaray.toml")
+    res = fly(vehicle, env, {"main_deploy_altitude_m": 9000.0, "drogue_delay_s": 0.0})
+    c = res.columns
+    assert c["main_deploy_time_s"][0] == c["apogee_time_s"][0]
+    assert c["main_deploy_east_m"][0] == c["apogee_east_m"][0]
+    assert c["main_deploy_north_m"][0] == c["apogee_north_m"][0]
+
+
+def test_every_recorded_trajectory_ends_on_the_ground():
+    """Rows leave the working arrays when they finish; their last state is still recorded."""
+    vehicle, env = example("thesis-rocket.toml", "aksaray.toml")
+    res = fly(vehicle, env, {"dry_mass_kg": [24.0, 24.4, 24.8]}, record=True)
+    assert sorted(res.trajectories) == list(range(9))
+    for row, tr in res.trajectories.items():
+        assert tr["phase"][-1] == "landed", row
+        assert abs(tr["altitude_m"][-1]) < 0.05, row
+    assert res.trajectories[0]["phase"][0] == "rail"  # ascent and main descent: one flight
+
+
+def test_the_wind_table_follows_a_power_law_near_the_ground():
+    """The engine's table must not flatten the steep power law where the rocket leaves the rail
+    (a 10 m grid gave 4.0 m/s at 5 m where the law gives 7.3 m/s)."""
+    vehicle, env = example("thesis-rocket.toml", "aksaray.toml")
+    engine = flight.Flight(vehicle, env, n=1)
+    h = np.array([2.5, 4.0, 5.5, 6.5, 9.0, 14.0, 30.0])
+    we, wn = engine._lookup(h)[2:4]
+    te, tn = env.wind.east_north(h)
+    np.testing.assert_allclose(np.hypot(we, wn), np.hypot(te, tn), rtol=0.01)
