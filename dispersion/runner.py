@@ -312,6 +312,17 @@ def _parallel(jobs: int, backend: str, scheduler: str | None):
     return joblib.parallel_config(backend="loky", n_jobs=jobs), None
 
 
+def _probe_scheduler(address: str) -> None:
+    """Fail early (exit 2, nothing written) when the Dask scheduler cannot be reached."""
+    from dask.distributed import Client
+
+    try:
+        Client(address, timeout="10s").close()
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ConfigError(f"--scheduler: cannot reach the Dask scheduler at {address!r} "
+                          f"({type(exc).__name__}: {exc})") from None
+
+
 class _ClientAndCluster:
     def __init__(self, client, cluster):
         self.client, self.cluster = client, cluster
@@ -344,6 +355,10 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
     if resume:
         manifest_path = out_dir / run_id / "manifest.json"
         if not manifest_path.is_file():
+            if manifest_path.parent.is_dir():
+                raise ConfigError(f"{manifest_path}: cannot resume: the run directory has no "
+                                  f"manifest; remove {manifest_path.parent} or choose another "
+                                  f"--run-id")
             raise ConfigError(f"{manifest_path}: cannot resume: no such run")
         try:
             manifest = json.loads(manifest_path.read_text())
@@ -374,6 +389,10 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         raise ConfigError(f"--backend: {backend!r} is not one of loky, dask")
     if seed is not None and seed < 0:
         raise ConfigError(f"--seed: must be a non-negative integer, got {seed}")
+    if scheduler is not None and backend != "dask":
+        raise ConfigError("--scheduler: only used with --backend dask")
+    if scheduler is not None:
+        _probe_scheduler(scheduler)
     inputs = load_inputs(rocket_path, site_path, wind_file)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():

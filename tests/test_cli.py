@@ -242,3 +242,16 @@ def test_ctrl_c_stops_cleanly_and_the_run_resumes(tmp_path):
     assert cli.main(["run", "--resume", "--run-id", "cc", "--out", str(tmp_path),
                      "--no-report"]) == 0
     assert len(list(samples.glob("part-*.parquet"))) == 15
+
+
+def test_scheduler_needs_the_dask_backend(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["run", "-n", "5", "--scheduler", "tcp://127.0.0.1:9", "--out", str(out)]) == 2
+    assert "--scheduler: only used with --backend dask" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_resume_of_a_directory_without_manifest_says_so(tmp_path, capsys):
+    (tmp_path / "lost" / "samples").mkdir(parents=True)
+    assert cli.main(["run", "--resume", "--run-id", "lost", "--out", str(tmp_path)]) == 2
+    assert "the run directory has no manifest" in capsys.readouterr().err
