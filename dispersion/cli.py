@@ -147,13 +147,20 @@ def _cmd_fly(args) -> int:
 
         first = inputs.vehicle.scenarios[0]
         frame = pd.DataFrame(res.trajectories[flight.SCENARIOS.index(first)])
-        out.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"{out}: --out cannot be written ({exc.strerror})") from None
         tmp = out.with_name(f".{out.name}.tmp")
-        if out.suffix.lower() == ".csv":
-            frame.to_csv(tmp, index=False)
-        else:
-            frame.to_parquet(tmp, index=False)
-        tmp.replace(out)
+        try:
+            if out.suffix.lower() == ".csv":
+                frame.to_csv(tmp, index=False)
+            else:
+                frame.to_parquet(tmp, index=False)
+            tmp.replace(out)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise ConfigError(f"{out}: --out cannot be written ({exc.strerror})") from None
         print(f"trajectory ({len(frame)} rows, {first} scenario after apogee): {out}")
     return 0
 

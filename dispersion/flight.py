@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -264,8 +265,6 @@ def wind_from_file(path, ground_elevation_m):
 
     Returns (WindProfile, Sounding or None): the sounding also replaces the atmosphere.
     """
-    from pathlib import Path
-
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: --wind names no such file")

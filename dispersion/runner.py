@@ -182,8 +182,15 @@ def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n
     samples = Path(run_dir) / "samples"
     final = samples / PART.format(k)
     tmp = samples / f".{final.name}.{os.getpid()}.tmp"
-    pq.write_table(table, tmp, compression="zstd")
-    os.replace(tmp, final)
+    try:
+        with open(tmp, "wb") as fh:
+            pq.write_table(table, fh, compression="zstd")
+            fh.flush()
+            os.fsync(fh.fileno())  # on disk before the name says "complete"
+        os.replace(tmp, final)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     counts = {name: int(c) for name, c in
               zip(*np.unique(result.status_names().astype(str), return_counts=True))}
     return {"index": k, "rows": n, "file": final.name, "status_counts": counts,
