@@ -198,7 +198,7 @@ class Environment:
     turbulence_std_mps: float = 0.0
     turbulence_length_m: float = 0.0
     grid_step_m: float = 1.0
-    grid_top_m: float = 60000.0
+    grid_top_m: float = 86000.0  # the 1976 standard's top; the air is held constant above
     turbulence_top_m: float = 30000.0
     gravity_override_mps2: float | None = None  # tests: constant gravity
     coriolis: bool = True
