@@ -458,3 +458,19 @@ def test_models_share_one_call(thesis):
     for model in models:
         cd = model.cd(mach, sea_level_reynolds_per_m(mach), np.zeros(7, dtype=bool))
         assert cd.shape == (7,) and np.all(np.isfinite(cd))
+
+
+def test_table_lookup_equals_numpy_interp_everywhere():
+    """The cell-indexed lookup is an optimisation of np.interp and must not change a value:
+    at random points, on every knot, an ulp either side of it, and outside the table."""
+    rng = np.random.default_rng(3)
+    for path in sorted(DRAG.glob("*.csv")):
+        try:
+            table = load_drag_table(path)
+        except ConfigError:
+            continue
+        k = table.mach
+        x = np.concatenate([rng.uniform(-1.0, 1.3 * k[-1], 5000), k, np.nextafter(k, -np.inf),
+                            np.nextafter(k, np.inf)])
+        np.testing.assert_array_equal(table.cd(x), np.interp(x, k, table.cd_values))
+    assert np.isnan(table.cd(np.array([np.nan]))[0])
