@@ -92,6 +92,8 @@ def _cmd_run(args) -> int:
     wall = time.perf_counter() - t0
     summary = stats.read_summary(run_dir)
     print(stats.format_summary(summary))
+    code, lines = stats.verdict(summary)
+    print(lines[0] if code != 2 else "no range boundary: no go / no-go verdict")
     n = summary.get("samples", 0)
     print(f"wall time {wall:.1f} s, {n / wall:.0f} rockets/s")
     print(f"results: {run_dir}")
