@@ -48,8 +48,7 @@ import pyarrow.parquet as pq
 from scipy import stats as _sps
 
 from dispersion import geo
-
-SCENARIOS = ("main", "drogue", "ballistic")
+from dispersion.flight import SCENARIOS
 CONTAINMENT_P = (0.50, 0.90, 0.95, 0.99)
 SUMMARY_VERSION = 1
 _BATCH_ROWS = 65_536
