@@ -404,7 +404,10 @@ _ASSUMPTIONS = """
 <ul>
 <li><b>Model.</b> Each rocket is a point mass in three degrees of freedom (3-DoF) at zero angle of attack:
 thrust and drag act along the air-relative velocity, so a stable rocket is assumed to weathercock perfectly
-into the wind. Attitude dynamics, fin misalignment, thrust misalignment and roll are not modelled.</li>
+into the wind at once, where a real rocket turns over a second or so. Attitude dynamics, fin misalignment,
+thrust misalignment and roll are not modelled. Checked against RocketPy 6-DoF on its reference rocket
+(Calisto): in still air the apogee agrees to 0.1 %; in a 5 m/s crosswind this model puts the landing cloud
+about 600 m further upwind (apogee 2.7 % lower). In wind, read the landing zones with that bias in mind.</li>
 <li><b>Ground.</b> Flat ground at pad elevation in a local East-North-Up frame; landing is height zero above
 the pad. Terrain above or below the pad moves real landings; latitude/longitude come from an exact WGS84 conversion
 of that flat-ground point.</li>
