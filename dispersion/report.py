@@ -22,7 +22,6 @@ matplotlib.use("Agg")  # headless: the report never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
 
 from dispersion import __version__, export, stats  # noqa: E402
 

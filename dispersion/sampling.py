@@ -17,7 +17,6 @@ content depends on the seed, sampler and chunk size, never on the number of work
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from dispersion import atmosphere, config, flight, geo, gravity
-from dispersion.flight import SCENARIOS, Environment, StepSchedule, Vehicle, fly
+from dispersion.flight import SCENARIOS, Environment, Vehicle, fly
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "dispersion" / "data"

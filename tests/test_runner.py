@@ -8,7 +8,6 @@ deselects the Dask test (it starts a LocalCluster: a few seconds).
 import datetime as dt
 import json
 import multiprocessing
-import os
 import re
 import signal
 import subprocess
