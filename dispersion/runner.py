@@ -14,8 +14,10 @@ Everything that can be wrong with the inputs is checked before the run directory
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime as _dt
+import fcntl
 import functools
 import hashlib
 import json
@@ -319,6 +321,22 @@ def _parallel(jobs: int, backend: str, scheduler: str | None):
     return joblib.parallel_config(backend="loky", n_jobs=jobs), None
 
 
+@contextlib.contextmanager
+def _run_lock(run_dir: Path):
+    """Hold an exclusive lock on the run while this process writes it.
+
+    Two processes resuming one run would delete each other's temporary files and race on the
+    manifest. The lock is an ``flock`` on ``RUN_DIR/.lock``, released by the kernel when the
+    process ends however it ends, so a killed run never leaves a stale lock behind.
+    """
+    with open(run_dir / ".lock", "a") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ConfigError(f"{run_dir}: another process is writing this run") from None
+        yield
+
+
 def _probe_scheduler(address: str) -> None:
     """Fail early (exit 2, nothing written) when the Dask scheduler cannot be reached."""
     from dask.distributed import Client
@@ -404,7 +422,12 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError(f"{out_dir}: --out is not a directory")
-    run_id = run_id or default_run_id(inputs)
+    if run_id is None:
+        base = run_id = default_run_id(inputs)
+        for k in range(2, 1000):  # two runs of the same configs in the same second
+            if not (out_dir / run_id).exists():
+                break
+            run_id = f"{base}-{k}"
     run_dir = out_dir / run_id
     manifest_path = run_dir / "manifest.json"
 
@@ -417,45 +440,50 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
                               f"or choose another --run-id")
         entropy = seed if seed is not None else int(np.random.SeedSequence().entropy)
         manifest = new_manifest(inputs, run_id, entropy, sampler, n, chunk_size)
-        (run_dir / "samples").mkdir(parents=True)
+        try:
+            (run_dir / "samples").mkdir(parents=True)
+        except FileExistsError:
+            raise ConfigError(f"{run_dir}: a run with this id was just created by another "
+                              f"process; choose another --run-id") from None
         _atomic_json(manifest_path, manifest)
 
-    samples = run_dir / "samples"
-    for stale in samples.glob(".part-*.tmp"):
-        stale.unlink()  # left by a killed worker
-    todo = []
-    for chunk in manifest["chunks"]:
-        if chunk_complete(samples / chunk["file"], chunk["rows"]):
-            chunk["status"] = "done"
-        else:
-            chunk["status"] = "pending"
-            todo.append(chunk)
-    _atomic_json(manifest_path, manifest)
+    with _run_lock(run_dir):
+        samples = run_dir / "samples"
+        for stale in samples.glob(".part-*.tmp"):
+            stale.unlink()  # left by a killed worker
+        todo = []
+        for chunk in manifest["chunks"]:
+            if chunk_complete(samples / chunk["file"], chunk["rows"]):
+                chunk["status"] = "done"
+            else:
+                chunk["status"] = "pending"
+                todo.append(chunk)
+        _atomic_json(manifest_path, manifest)
 
-    t0 = time.perf_counter()
-    wall_before = manifest.get("wall_time_s", 0.0)
-    if progress is None:
-        progress = sys.stderr.isatty()
-    from tqdm import tqdm
+        t0 = time.perf_counter()
+        wall_before = manifest.get("wall_time_s", 0.0)
+        if progress is None:
+            progress = sys.stderr.isatty()
+        from tqdm import tqdm
 
-    bar = tqdm(total=n, initial=n - sum(c["rows"] for c in todo), unit="rocket",
-               disable=not progress, desc=run_id, leave=False)
-    try:
-        if todo:
-            _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs,
-                        backend, scheduler, manifest, manifest_path, bar, t0, wall_before)
-    except KeyboardInterrupt:
-        raise RunInterrupted(run_dir) from None
-    finally:
-        bar.close()
-    manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
-    manifest["complete"] = True
-    _atomic_json(manifest_path, manifest)
-    summary = stats.write_summary(run_dir)
-    if report:
-        from dispersion import report as report_mod
-        report_mod.write_report(run_dir, summary)
-    return run_dir
+        bar = tqdm(total=n, initial=n - sum(c["rows"] for c in todo), unit="rocket",
+                   disable=not progress, desc=run_id, leave=False)
+        try:
+            if todo:
+                _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs,
+                            backend, scheduler, manifest, manifest_path, bar, t0, wall_before)
+        except KeyboardInterrupt:
+            raise RunInterrupted(run_dir) from None
+        finally:
+            bar.close()
+        manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
+        manifest["complete"] = True
+        _atomic_json(manifest_path, manifest)
+        summary = stats.write_summary(run_dir)
+        if report:
+            from dispersion import report as report_mod
+            report_mod.write_report(run_dir, summary)
+        return run_dir
 
 
 def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs, backend,

@@ -336,3 +336,23 @@ def test_resume_refuses_a_run_started_by_other_code(tmp_path):
     code = cli.main(["run", "--resume", "--run-id", "old", "--out", str(tmp_path), "--no-report"])
     assert code == 2
     assert not (run / "samples" / "part-00001.parquet").exists()
+
+
+def test_a_run_being_written_cannot_be_resumed_by_another_process(tmp_path, capsys):
+    import fcntl
+
+    run = run_cli(tmp_path, "-n", 20, "--chunk-size", 10, "--seed", 1, "--run-id", "busy")
+    (run / "samples" / "part-00001.parquet").unlink()
+    with open(run / ".lock", "a") as fh:  # what a live `dispersion run` holds
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        code = cli.main(["run", "--resume", "--run-id", "busy", "--out", str(tmp_path)])
+    assert code == 2 and "another process is writing this run" in capsys.readouterr().err
+    assert cli.main(["run", "--resume", "--run-id", "busy", "--out", str(tmp_path),
+                     "--no-report"]) == 0
+
+
+def test_default_run_ids_do_not_collide(tmp_path):
+    for _ in range(2):
+        assert cli.main(["run", "-n", "5", "--chunk-size", "5", "--seed", "1", "--out",
+                         str(tmp_path), "--no-report"]) == 0
+    assert len([p for p in tmp_path.iterdir() if p.is_dir()]) == 2
