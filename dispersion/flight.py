@@ -1003,6 +1003,9 @@ class Flight:
                              + ["landed", "apogee", "stopped"], dtype=object)
             m = cols["row"] == row
             order = np.argsort(cols["t"][m], kind="stable")
+            # the apogee ends the ascent and starts the descent: keep it once (the first,
+            # labelled "apogee"); insertion order puts the ascent's record first
+            order = order[np.r_[True, np.diff(cols["t"][m][order]) > 0]]
             yy = y[:, m][:, order]
             result[int(row)] = {
                 "time_s": cols["t"][m][order], "east_m": yy[0], "north_m": yy[1],
