@@ -94,8 +94,10 @@ def _cmd_run(args) -> int:
     print(stats.format_summary(summary))
     code, lines = stats.verdict(summary)
     print(lines[0] if code != 2 else "no range boundary: no go / no-go verdict")
-    n = summary.get("samples", 0)
-    print(f"wall time {wall:.1f} s, {n / wall:.0f} rockets/s")
+    session = json.loads((run_dir / "manifest.json").read_text()).get("sessions", [{}])[-1]
+    flown = session.get("rockets", summary.get("samples", 0))
+    print(f"wall time {wall:.1f} s for {flown} rockets flown now, {flown / wall:.0f} rockets/s "
+          f"(`dispersion check` gives the go / no-go exit code)")
     print(f"results: {run_dir}")
     return 0
 
@@ -117,6 +119,14 @@ def _cmd_fly(args) -> int:
     if out is not None and out.suffix.lower() not in (".csv", ".parquet"):
         raise ConfigError(f"{out}: --out must end in .csv or .parquet")
     inputs = runner.load_inputs(args.rocket, args.site, args.wind)
+    if out is not None:
+        if out.is_dir():
+            raise ConfigError(f"{out}: --out is a directory; give a .csv or .parquet file")
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"{out}: --out cannot be written: {out.parent} "
+                              f"({exc.strerror})") from None
     res = flight.fly(inputs.vehicle, inputs.env, n=1, record=True)
     c = {k: float(v[0]) for k, v in res.columns.items()}
     print(f"{inputs.rocket.name} at {inputs.site.name}: {res.status_names()[0]}")
@@ -149,10 +159,6 @@ def _cmd_fly(args) -> int:
 
         first = inputs.vehicle.scenarios[0]
         frame = pd.DataFrame(res.trajectories[flight.SCENARIOS.index(first)])
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ConfigError(f"{out}: --out cannot be written ({exc.strerror})") from None
         tmp = out.with_name(f".{out.name}.tmp")
         try:
             if out.suffix.lower() == ".csv":

@@ -13,6 +13,7 @@ degrees to radians once, when it builds its arrays.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import hashlib
 import json
 import math
@@ -245,7 +246,10 @@ class _Table:
         self.seen.add(key)
         if key not in self.data:
             if required:
-                self._fail(key, "is missing")
+                near = difflib.get_close_matches(key, [k for k in self.data if k not in
+                                                       self.seen], n=1, cutoff=0.6)
+                self._fail(key, "is missing" + (f" (is `{near[0]}` a misspelling of it?)"
+                                                if near else ""))
             return None
         return self.data[key]
 
@@ -309,7 +313,10 @@ class _Table:
     def done(self):
         unknown = sorted(set(self.data) - self.seen)
         if unknown:
-            self._fail(unknown[0], "is not a known key")
+            near = difflib.get_close_matches(unknown[0], sorted(self.seen - set(self.data)),
+                                             n=1, cutoff=0.6)
+            self._fail(unknown[0], "is not a known key"
+                       + (f" (did you mean `{near[0]}`?)" if near else ""))
 
 
 def _show(value) -> str:
@@ -322,7 +329,7 @@ def _show(value) -> str:
 
 
 def _read_toml(path: str | Path) -> tuple[Path, dict]:
-    path = Path(path)
+    path = Path(path).absolute()
     try:
         raw = path.read_bytes()
     except FileNotFoundError:
@@ -510,7 +517,9 @@ def load_rocket(path: str | Path) -> RocketConfig:
     uncertainty = _uncertainty(root, ROCKET_UNCERTAIN, nominal)
     for d in uncertainty:
         if math.isnan(nominal[d.name]):
-            root._fail("uncertainty", f"varies `{d.name}`, which this rocket does not have")
+            role = d.name.split("_", 1)[0]
+            raise ConfigError(f"{root.path}: [uncertainty] `{d.name}`: this rocket has no "
+                              f"{role} parachute ([recovery.{role}])")
     root.done()
     return RocketConfig(path, name, dry, diameter, length, nozzle, nose, fins, drag, motor,
                         drogue, main, uncertainty)

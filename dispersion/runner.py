@@ -286,7 +286,7 @@ def _check_resume(manifest: dict, inputs: Inputs, path: Path, entropy, sampler, 
               ("dispersion code (version, sources)",
                (manifest.get("version"), manifest.get("code_sha256")),
                (__version__, code_digest())),
-              ("samples (-n)", manifest["samples"], n),
+              ("number of rockets (-n)", manifest["samples"], n),
               ("chunk size", manifest["chunk_size"], chunk_size)]
     if entropy is not None:
         checks.append(("seed", manifest["seed_entropy"], entropy))
@@ -445,6 +445,8 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         except FileExistsError:
             raise ConfigError(f"{run_dir}: a run with this id was just created by another "
                               f"process; choose another --run-id") from None
+        except OSError as exc:
+            raise ConfigError(f"{out_dir}: --out cannot hold a run ({exc.strerror})") from None
         _atomic_json(manifest_path, manifest)
 
     with _run_lock(run_dir):
@@ -464,6 +466,9 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         wall_before = manifest.get("wall_time_s", 0.0)
         if progress is None:
             progress = sys.stderr.isatty()
+        if jobs > len(todo) > 0:
+            print(f"dispersion: note: --jobs {jobs} but {len(todo)} chunk(s) to fly; a smaller "
+                  f"--chunk-size spreads the run over more workers", file=sys.stderr)
         from tqdm import tqdm
 
         bar = tqdm(total=n, initial=n - sum(c["rows"] for c in todo), unit="rocket",
@@ -477,6 +482,9 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         finally:
             bar.close()
         manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
+        manifest.setdefault("sessions", []).append(
+            {"rockets": sum(c["rows"] for c in todo),
+             "flight_wall_time_s": round(time.perf_counter() - t0, 3)})
         manifest["complete"] = True
         _atomic_json(manifest_path, manifest)
         summary = stats.write_summary(run_dir)

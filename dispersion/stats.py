@@ -830,8 +830,12 @@ def format_summary(summary):
         f"apogee AGL: mean {_f(ap.get('mean'))} m, std {_f(ap.get('std'), '{:.1f}')} m, "
         f"p01 {_f(ap.get('p01'))} m, p99 {_f(ap.get('p99'))} m"
     )
+    flown = summary.get("scenarios") or SCENARIOS
+    out.append("ellipses: semi-axes (half-widths) in metres, major axis azimuth from north")
     for s in SCENARIOS:
         blk = (summary.get("landing") or {}).get(s) or {}
+        if s not in flown:
+            continue
         if not blk.get("n"):
             out.append(f"{s:9s}: no landings ({blk.get('note', 'n/a')})")
             continue

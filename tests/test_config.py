@@ -86,8 +86,11 @@ def test_relative_paths_resolve_against_the_naming_file(tmp_path):
 @pytest.mark.parametrize("old,new,pattern", [
     ('dry_mass_kg = 24.4 ', 'dry_mass_kg = -1.0 ', r"\[rocket\] `dry_mass_kg` must be positive, got -1.0"),
     ('dry_mass_kg = 24.4 ', 'dry_mass_kg = "heavy" ', r"\[rocket\] `dry_mass_kg` must be a number, got string 'heavy'"),
-    ('dry_mass_kg = 24.4 ', 'dry_mas_kg = 24.4 ', r"\[rocket\] `dry_mass_kg` is missing"),
+    ('dry_mass_kg = 24.4 ', 'dry_mas_kg = 24.4 ',
+     r"\[rocket\] `dry_mass_kg` is missing \(is `dry_mas_kg` a misspelling of it\?\)"),
     ('diameter_m = 0.120', 'diameter_m = 0.120\ncolour = "red"', r"\[rocket\] `colour` is not a known key"),
+    ('delay_s = 1.0', 'dealy_s = 1.0',
+     r"\[recovery.drogue\] `dealy_s` is not a known key \(did you mean `delay_s`\?\)"),
     ('shape = "haack"', 'shape = "pointy"', r"\[rocket.nose\] `shape` must be one of haack"),
     ('count = 4', 'count = 4.5', r"\[rocket.fins\] `count` must be an integer"),
     ('file = "AeroTech_M1845NT.eng"', 'file = "nope.eng"', r"\[motor\] `file` names 'nope.eng', but .* is not a file"),
@@ -158,7 +161,7 @@ def test_varying_a_missing_parachute_is_an_error(tmp_path):
     text = _rocket_text(tmp_path)
     start = text.index("[recovery.drogue]")
     end = text.index("[recovery.main]")
-    with pytest.raises(ConfigError, match="varies `drogue_cds_m2`, which this rocket does not have"):
+    with pytest.raises(ConfigError, match=r"\[uncertainty\] `drogue_cds_m2`: this rocket has no drogue parachute"):
         config.load_rocket(_write(tmp_path, text[:start] + text[end:]))
 
 

@@ -177,7 +177,7 @@ def _stamp(paths):
 
 @pytest.mark.parametrize("files, flags, message", [
     ([], {"--seed": 8}, "seed"),
-    ([], {"-n": 120}, "samples"),
+    ([], {"-n": 120}, "number of rockets"),
     ([], {"--chunk-size": 50}, "chunk size"),
     ([], {"--sampler": "sobol"}, "sampler"),
     (["configs/calisto.toml"], {}, "rocket config"),

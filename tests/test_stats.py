@@ -283,7 +283,7 @@ def test_one_parachute_run(tmp_path):
     assert "landing_drogue_distance_m" not in s["sensitivity"]["rho"]
     code, lines = stats.check(run, max_outside=0.05)
     assert code == 0, lines  # drogue is not a scenario of this rocket: not a no-go
-    assert "drogue" in stats.format_summary(s)
+    assert "drogue" not in stats.format_summary(s)  # not a scenario of this rocket: not listed
 
 
 def test_status_counts_and_mixed_failures(tmp_path):
