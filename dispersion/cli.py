@@ -138,7 +138,9 @@ def _cmd_fly(args) -> int:
             ("apogee", c["apogee_time_s"], f"{_fmt(c['apogee_altitude_m'], 'm AGL')} at "
              f"{_fmt(c['apogee_east_m'], 'm')} E, {_fmt(c['apogee_north_m'], 'm')} N")]
     if np.isfinite(c["main_deploy_time_s"]):
-        rows.append(("main opens", c["main_deploy_time_s"],
+        chute = ("main" if any(ch.role == "main" for ch in inputs.vehicle.chutes)
+                 else "parachute")
+        rows.append((f"{chute} opens", c["main_deploy_time_s"],
                      f"at {_fmt(c['main_deploy_east_m'], 'm')} E, "
                      f"{_fmt(c['main_deploy_north_m'], 'm')} N"))
     for s in inputs.vehicle.scenarios:
