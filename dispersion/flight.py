@@ -476,9 +476,7 @@ class Flight:
         rho, sound, we, wn = looked[:4]
         c2, c1, c0 = self._gravity
         g = c0 + y[2] * (c1 + c2 * y[2])
-        scale = a["wind_speed_scale"]
-        we, wn = (scale * (a["wind_cos"] * we + a["wind_sin"] * wn),
-                  scale * (-a["wind_sin"] * we + a["wind_cos"] * wn))
+        we, wn = wind_mod.turn(we, wn, a["wind_speed_scale"], a["wind_cos"], a["wind_sin"])
         if self.turbulence is not None:
             te, tn = self._turbulence(y[2], a["rocket"])
             we, wn = we + te, wn + tn

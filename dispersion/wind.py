@@ -129,11 +129,15 @@ def perturb(east_mps, north_mps, speed_scale, from_offset_deg):
     delta: east' = s (e cos delta + n sin delta), north' = s (n cos delta - e sin delta).
     """
     delta = np.radians(np.asarray(from_offset_deg, dtype=float))
-    scale = np.asarray(speed_scale, dtype=float)
-    east = np.asarray(east_mps, dtype=float)
-    north = np.asarray(north_mps, dtype=float)
-    cos_d, sin_d = np.cos(delta), np.sin(delta)
-    return scale * (east * cos_d + north * sin_d), scale * (north * cos_d - east * sin_d)
+    return turn(np.asarray(east_mps, dtype=float), np.asarray(north_mps, dtype=float),
+                np.asarray(speed_scale, dtype=float), np.cos(delta), np.sin(delta))
+
+
+def turn(east_mps, north_mps, speed_scale, cos_offset, sin_offset):
+    """:func:`perturb` with the offset's cosine and sine given, for the integrator's hot loop
+    (which computes them once per rocket). All arrays broadcast; units as in :func:`perturb`."""
+    return (speed_scale * (east_mps * cos_offset + north_mps * sin_offset),
+            speed_scale * (north_mps * cos_offset - east_mps * sin_offset))
 
 
 @dataclass(frozen=True, eq=False)
