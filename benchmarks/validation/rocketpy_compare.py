@@ -147,6 +147,12 @@ def rpy_calisto(scenario="main", cant_deg=0.0, canopy_m=1.5):
     rocket.add_trapezoidal_fins(n=4, root_chord=0.120, tip_chord=0.060, span=0.110,
                                 position=-1.04956, cant_angle=cant_deg)
     rocket.add_tail(top_radius=0.0635, bottom_radius=0.0435, length=0.060, position=-1.194656)
+    return _add_chutes(rocket, scenario, canopy_m)
+
+
+def _add_chutes(rocket, scenario, canopy_m):
+    """Calisto's parachutes for a scenario: main (800 m) and drogue (apogee), drogue only, or
+    none (ballistic)."""
     chute = _chute_kwargs(canopy_m)
     if scenario == "main":
         rocket.add_parachute(name="main", cd_s=10.0, trigger=800, **chute)
@@ -165,12 +171,7 @@ def rpy_point_mass(scenario="main", weathercock_coeff=100.0, canopy_m=1.5):
                              weathercock_coeff=weathercock_coeff)
     rocket.add_motor(PointMassMotor(thrust_source=str(MOTOR_FILE), dry_mass=1.815,
                                     propellant_initial_mass=2.956, burn_time=3.9), position=0)
-    chute = _chute_kwargs(canopy_m)
-    if scenario == "main":
-        rocket.add_parachute(name="main", cd_s=10.0, trigger=800, **chute)
-    if scenario in ("main", "drogue"):
-        rocket.add_parachute(name="drogue", cd_s=1.0, trigger="apogee", **chute)
-    return rocket
+    return _add_chutes(rocket, scenario, canopy_m)
 
 
 def _ascent_max(func, t_end):
