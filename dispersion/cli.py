@@ -1,7 +1,12 @@
 """Command line: ``dispersion run | fly | stats | report | check`` (SPEC 3.1).
 
-Exit codes: 0 success, 2 bad input (one line naming the file and key, never a traceback),
-3 ``check`` no-go, 1 unexpected failure, 130 interrupted (the run is resumable).
+Exit codes (SPEC 3.1): 0 success; 2 bad input (one line naming the file and key, never a
+traceback), a damaged run included (its part files do not match its manifest); 3 ``check`` no-go;
+1 unexpected failure (disk full included): one line, with the resume command when a run can be
+resumed; 130 / 143 a run interrupted by SIGINT (Ctrl-C) / SIGTERM, with the resume command;
+141 stdout closed early (``dispersion stats --json | head -1``): 128 + SIGPIPE, as a shell
+reports a program that SIGPIPE killed, without the BrokenPipeError traceback.
+``DISPERSION_DEBUG=1`` in the environment re-raises unexpected failures with their traceback.
 """
 
 from __future__ import annotations
@@ -9,6 +14,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -81,6 +88,15 @@ def _run_dir(path: str) -> Path:
     return run_dir
 
 
+def _intact_run_dir(path: str) -> Path:
+    """A run directory whose part files match its manifest; else exit 2 naming the file."""
+    from dispersion import stats
+
+    run_dir = _run_dir(path)
+    stats.require_intact(run_dir)
+    return run_dir
+
+
 def _cmd_run(args) -> int:
     from dispersion import runner, stats
 
@@ -96,11 +112,26 @@ def _cmd_run(args) -> int:
     code, lines = stats.verdict(summary)
     print(lines[0] if code != 2 else "no range boundary: no go / no-go verdict")
     session = json.loads((run_dir / "manifest.json").read_text()).get("sessions", [{}])[-1]
-    flown = session.get("rockets", summary.get("samples", 0))
-    print(f"wall time {wall:.1f} s for {flown} rockets flown now, {flown / wall:.0f} rockets/s "
-          f"(`dispersion check` gives the go / no-go exit code)")
-    print(f"results: {run_dir}")
+    print(_wall_time_line(wall, session, resumed=args.resume, report=not args.no_report))
+    print(f"results: {run_dir} (`dispersion check` gives the go / no-go exit code)")
     return 0
+
+
+def _wall_time_line(wall: float, session: dict, resumed: bool, report: bool) -> str:
+    """The command's wall time and, within it, the time spent flying chunks.
+
+    The flying time is the session's ``flight_wall_time_s`` (the manifest's ``wall_time_s`` sums
+    it over sessions, and is what the report shows); the command also loads and checks the
+    inputs, flies the nominal rocket (a new run), computes the statistics and writes the report.
+    """
+    flown, flying = session.get("rockets", 0), session.get("flight_wall_time_s", 0.0)
+    rest = ["loading the inputs"] + ([] if resumed else ["the nominal flight"])
+    rest += ["the statistics"] + (["the report"] if report else [])
+    rest_text = ", ".join(rest[:-1]) + " and " + rest[-1]
+    if flown == 0 or flying <= 0:
+        return f"wall time {wall:.1f} s in all (no rockets left to fly; {rest_text})"
+    return (f"wall time {wall:.1f} s in all ({flying:.1f} s flying {flown:,} rockets, "
+            f"{flown / flying:,.0f} rockets/s; the rest is {rest_text})")
 
 
 def _fmt(value, unit="", spec="{:.1f}"):
@@ -111,40 +142,126 @@ def _fmt(value, unit="", spec="{:.1f}"):
     return spec.format(value) + (f" {unit}" if unit else "")
 
 
-def _cmd_fly(args) -> int:
+def _thrust_to_weight(vehicle, env) -> dict:
+    """The nominal rocket's thrust-to-weight on the pad, by the liftoff rule the engine applies.
+
+    The rocket rests on the rail until its thrust first exceeds its weight along the rail,
+    (m_dry + m_p(t)) g sin(elevation) (SPEC 2; ``flight.engine.Flight._liftoff_times``), judged
+    on the thrust-curve knots, where the linear curve has its extremes, as the engine does.
+
+    Returns
+    -------
+    dict
+        ``ratio``: peak thrust over the weight at ignition (dry mass plus the whole propellant
+        load), the figure usually quoted [-];
+        ``peak_n`` and ``peak_time_s``: the peak thrust [N] and when [s]; ``weight_n``: the weight
+        at ignition [N], ``mass_kg`` [kg] and ``g_mps2`` [m/s^2] (at the pad); ``along``: the
+        largest thrust over the weight along the rail at any knot [-], liftoff needs > 1;
+        ``first_above_s``: the first knot where it exceeds 1 [s], NaN if none.
+    """
     import numpy as np
 
-    from dispersion import flight, runner
+    m = vehicle.motor
+    g0 = float(env.table[3, 0])  # gravity at the pad, as in the engine's liftoff rule
+    t = m.time_s
+    thrust = m.thrust(t)
+    k = int(np.argmax(thrust))
+    mass0 = vehicle.dry_mass_kg + m.propellant_mass_kg
+    sin_el = math.sin(math.radians(env.rail_elevation_deg))
+    along = thrust / ((vehicle.dry_mass_kg + m.propellant_mass(t)) * g0 * sin_el)
+    above = np.flatnonzero(along > 1.0)
+    return {"ratio": float(thrust[k]) / (mass0 * g0), "peak_n": float(thrust[k]),
+            "peak_time_s": float(t[k]), "weight_n": mass0 * g0, "mass_kg": mass0, "g_mps2": g0,
+            "along": float(along.max()),
+            "first_above_s": float(t[above[0]]) if above.size else math.nan}
 
-    out = Path(args.out) if args.out else None
-    if out is not None and out.suffix.lower() not in (".csv", ".parquet"):
-        raise ConfigError(f"{out}: --out must end in .csv or .parquet")
-    inputs = runner.load_inputs(args.rocket, args.site, args.wind)
-    if out is not None:
-        if out.is_dir():
-            raise ConfigError(f"{out}: --out is a directory; give a .csv or .parquet file")
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ConfigError(f"{out}: --out cannot be written: {out.parent} "
-                              f"({exc.strerror})") from None
-    res = flight.fly(inputs.vehicle, inputs.env, n=1, record=True)
-    c = {k: float(v[0]) for k, v in res.columns.items()}
-    print(f"{inputs.rocket.name} at {inputs.site.name}: {res.status_names()[0]}")
-    rows = [("rail exit", c["rail_exit_time_s"], f"speed {_fmt(c['rail_exit_speed_mps'], 'm/s')}"),
+
+def _no_liftoff_line(tw: dict, env) -> str:
+    """Why the nominal rocket never left the rail, in one line."""
+    head = (f"NO LIFTOFF: the rocket never left the rail: thrust-to-weight {tw['ratio']:.2f} "
+            f"(peak thrust {tw['peak_n']:.0f} N at {tw['peak_time_s']:.2f} s over the weight at "
+            f"ignition, {tw['weight_n']:.0f} N = {tw['mass_kg']:.1f} kg x "
+            f"{tw['g_mps2']:.3f} m/s^2)")
+    rail = f"the {env.rail_elevation_deg:g} deg rail"
+    if tw["along"] <= 1.0:
+        return (f"{head}; the thrust never exceeds the weight along {rail} (at most "
+                f"{tw['along']:.2f} of it over the burn): lighten the rocket or fly a stronger "
+                f"motor")
+    return (f"{head}; the thrust exceeds the weight along {rail} only from "
+            f"{tw['first_above_s']:.2f} s, too late or too briefly to carry the rocket to the "
+            f"rail's top ({env.rail_length_m:g} m)")
+
+
+def _opening_time(chute, track, apogee_time_s: float, apogee_altitude_m: float) -> float:
+    """When a parachute opens in the nominal flight [s]; NaN when it does not before landing.
+
+    As the engine schedules it (``flight.engine.Flight._descent_rows``, ``_on_descent_event``):
+    its delay after apogee (``deploy = "apogee"``, or a deployment altitude above the apogee),
+    else its delay after the descent crosses its deployment altitude. ``track`` is the recorded
+    trajectory of a scenario the chute opens in; the crossing is located inside the step, so a
+    recorded sample lies on it (the linear interpolation below is then exact).
+    """
+    import numpy as np
+
+    t, h = track["time_s"], track["altitude_m"]
+    if chute.deploy == "apogee" or apogee_altitude_m <= chute.deploy_altitude_m:
+        t_open = apogee_time_s + chute.delay_s
+    else:
+        after = np.flatnonzero((t > apogee_time_s) & (h <= chute.deploy_altitude_m))
+        if not after.size:
+            return math.nan
+        i = after[0]
+        h0, h1 = h[i - 1], h[i]
+        frac = 1.0 if h0 == h1 else (h0 - chute.deploy_altitude_m) / (h0 - h1)
+        t_open = t[i - 1] + frac * (t[i] - t[i - 1]) + chute.delay_s
+    return t_open if t_open <= t[-1] else math.nan
+
+
+def _print_events(c: dict, vehicle, track, tw: dict) -> None:
+    """The nominal flight's event table, then its rail-exit and stability lines."""
+    import numpy as np
+
+    def altitude_at(t):
+        """Altitude AGL on the recorded trajectory at time t [m]; NaN without one."""
+        if track is None or not np.isfinite(t):
+            return math.nan
+        return float(np.interp(t, track["time_s"], track["altitude_m"]))
+
+    def position(t, east, north):
+        return (f"at {_fmt(altitude_at(t), 'm AGL')}, {_fmt(east, 'm')} E, "
+                f"{_fmt(north, 'm')} N")
+
+    rows = [("rail exit", c["rail_exit_time_s"],
+             f"speed {_fmt(c['rail_exit_speed_mps'], 'm/s')}, thrust-to-weight "
+             f"{tw['ratio']:.1f} (peak thrust {tw['peak_n']:.0f} N over the weight at ignition, "
+             f"{tw['weight_n']:.0f} N)"),
             ("burnout", c["burnout_time_s"], f"altitude {_fmt(c['burnout_altitude_m'], 'm')}"),
             ("max Mach", None, f"{_fmt(c['max_mach'], '', '{:.3f}')}, max speed "
              f"{_fmt(c['max_speed_mps'], 'm/s')}, max accel {_fmt(c['max_accel_mps2'], 'm/s^2')}"
              f", max q {_fmt(c['max_q_pa'] / 1000, 'kPa')}"),
             ("apogee", c["apogee_time_s"], f"{_fmt(c['apogee_altitude_m'], 'm AGL')} at "
              f"{_fmt(c['apogee_east_m'], 'm')} E, {_fmt(c['apogee_north_m'], 'm')} N")]
+    roles = [ch.role for ch in vehicle.chutes]
+    if len(roles) == 2 and np.isfinite(c["apogee_time_s"]) and track is not None:
+        # The engine keeps no drogue columns: its opening is found on the trajectory of the
+        # first scenario (`main`: drogue, then main), the same as the drogue scenario's up to
+        # the main's opening.
+        drogue = vehicle.chutes[roles.index("drogue")]
+        t_d = _opening_time(drogue, track, c["apogee_time_s"], c["apogee_altitude_m"])
+        if np.isfinite(t_d):
+            east = float(np.interp(t_d, track["time_s"], track["east_m"]))
+            north = float(np.interp(t_d, track["time_s"], track["north_m"]))
+            rows.append(("drogue opens", t_d, position(t_d, east, north)))
+        else:
+            rows.append(("drogue opens", None, "not before landing"))
+    chute = "main" if "main" in roles else "parachute"
     if np.isfinite(c["main_deploy_time_s"]):
-        chute = ("main" if any(ch.role == "main" for ch in inputs.vehicle.chutes)
-                 else "parachute")
         rows.append((f"{chute} opens", c["main_deploy_time_s"],
-                     f"at {_fmt(c['main_deploy_east_m'], 'm')} E, "
-                     f"{_fmt(c['main_deploy_north_m'], 'm')} N"))
-    for s in inputs.vehicle.scenarios:
+                     position(c["main_deploy_time_s"], c["main_deploy_east_m"],
+                              c["main_deploy_north_m"])))
+    elif roles and np.isfinite(c["apogee_time_s"]):
+        rows.append((f"{chute} opens", None, "not before landing"))
+    for s in vehicle.scenarios:
         rows.append((f"landing {s}", c[f"landing_{s}_time_s"],
                      f"{_fmt(c[f'landing_{s}_east_m'], 'm')} E, "
                      f"{_fmt(c[f'landing_{s}_north_m'], 'm')} N, "
@@ -157,11 +274,10 @@ def _cmd_fly(args) -> int:
     if np.isfinite(c["rail_exit_speed_mps"]) and c["rail_exit_speed_mps"] < 15.0:
         print(f"WARNING: rail exit speed {c['rail_exit_speed_mps']:.1f} m/s is under 15 m/s: "
               f"the rocket may not be stable off the rail")
-    vehicle = inputs.vehicle
     if vehicle.attitude == "dynamic":
-        track = res.trajectories[flight.SCENARIOS.index(vehicle.scenarios[0])]
-        burnt = np.flatnonzero(track["time_s"] == c["burnout_time_s"])
         at_burnout = math.nan
+        burnt = (np.flatnonzero(track["time_s"] == c["burnout_time_s"]) if track is not None
+                 else np.zeros(0, int))
         if burnt.size:  # burnout ends a step, so it is a recorded sample
             x_cg = vehicle.mass_model.dry_cg_m
             at_burnout = (float(vehicle.stability.cp_m(track["mach"][burnt[:1]])[0]) - x_cg) / (
@@ -177,11 +293,48 @@ def _cmd_fly(args) -> int:
                   f"would tumble")
     else:
         print("attitude: aligned (zero angle of attack; the rocket file has no [rocket.mass])")
+
+
+def _cmd_fly(args) -> int:
+    from dispersion import flight, runner
+
+    out = Path(args.out) if args.out else None
+    if out is not None and out.suffix.lower() not in (".csv", ".parquet"):
+        raise ConfigError(f"{out}: --out must end in .csv or .parquet")
+    inputs = runner.load_inputs(args.rocket, args.site, args.wind)
     if out is not None:
+        if out.is_dir():
+            raise ConfigError(f"{out}: --out is a directory; give a .csv or .parquet file")
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"{out}: --out cannot be written: {out.parent} "
+                              f"({exc.strerror})") from None
+    for line in runner.describe_inputs(inputs):
+        print(f"dispersion: {line}", file=sys.stderr)
+    vehicle = inputs.vehicle
+    res = flight.fly(vehicle, inputs.env, n=1, record=True)
+    c = {k: float(v[0]) for k, v in res.columns.items()}
+    status = res.status_names()[0]
+    from dispersion import windinfo
+
+    apogee = c["apogee_altitude_m"]
+    windinfo.warn(inputs, apogee if math.isfinite(apogee) else None)
+    print(f"{inputs.rocket.name} at {inputs.site.name}: {status}")
+    tw = _thrust_to_weight(vehicle, inputs.env)
+    # the first scenario's row is the whole flight: the ascent, then that descent
+    track = (res.trajectories or {}).get(flight.SCENARIOS.index(vehicle.scenarios[0]))
+    if status == "no_liftoff":
+        # An input whose flight is impossible, but a valid one: a status, as in `run`, with
+        # its reason; every event below would be a dash.
+        print(_no_liftoff_line(tw, inputs.env))
+    else:
+        _print_events(c, vehicle, track, tw)
+    if out is not None and track is not None:
         import pandas as pd
 
-        first = inputs.vehicle.scenarios[0]
-        frame = pd.DataFrame(res.trajectories[flight.SCENARIOS.index(first)])
+        first = vehicle.scenarios[0]
+        frame = pd.DataFrame(track)
         tmp = out.with_name(f".{out.name}.tmp")
         try:
             if out.suffix.lower() == ".csv":
@@ -199,7 +352,7 @@ def _cmd_fly(args) -> int:
 def _cmd_stats(args) -> int:
     from dispersion import stats
 
-    summary = stats.write_summary(_run_dir(args.run_dir))
+    summary = stats.write_summary(_intact_run_dir(args.run_dir))
     if args.json:
         print(json.dumps(summary, indent=1, allow_nan=False))
     else:
@@ -211,7 +364,7 @@ def _cmd_report(args) -> int:
     from dispersion import report, stats
 
     _check_probability(args.max_outside)
-    run_dir = _run_dir(args.run_dir)
+    run_dir = _intact_run_dir(args.run_dir)
     summary = stats.write_summary(run_dir)
     path = report.write_report(run_dir, summary, max_outside=args.max_outside)
     print(f"wrote {path}, {run_dir / 'landing.kml'}, {run_dir / 'landing.geojson'}")
@@ -238,19 +391,80 @@ COMMANDS = {"run": _cmd_run, "fly": _cmd_fly, "stats": _cmd_stats, "report": _cm
             "check": _cmd_check}
 
 
+def _resume_command(run_dir: Path) -> str:
+    return f"dispersion run --resume --run-id {run_dir.name} --out {run_dir.parent}"
+
+
+_sigterm_seen = False
+
+
+def _on_sigterm(signum, frame):
+    """SIGTERM (cron timeouts, systemd, ``kill``) during ``run``: stop as on Ctrl-C, exit 143."""
+    global _sigterm_seen
+    _sigterm_seen = True
+    raise KeyboardInterrupt
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _stdout_to_devnull() -> None:
+    """After a BrokenPipeError: point stdout at /dev/null, so that Python's final flush at exit
+    does not fail again (Python docs, signal module, "Note on SIGPIPE")."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout without a file descriptor (tests)
+        pass
+
+
 def main(argv=None) -> int:
+    """Run one subcommand; return its exit code (module docstring). Never raises, except
+    with ``DISPERSION_DEBUG=1`` for an unexpected failure."""
+    global _sigterm_seen
+    _sigterm_seen, previous, installed = False, None, False
     try:
         args = _parser().parse_args(argv)
-        return COMMANDS[args.command](args)
+        if args.command == "run":
+            try:
+                previous = signal.signal(signal.SIGTERM, _on_sigterm)
+                installed = True
+            except ValueError:  # not the main thread: leave SIGTERM alone
+                pass
+        code = COMMANDS[args.command](args)
+        sys.stdout.flush()  # a closed pipe fails here, inside the handlers below
+        return code
     except ConfigError as exc:
         print(f"dispersion: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
+        code, what = (143, "terminated (SIGTERM)") if _sigterm_seen else (130, "interrupted")
         run_dir = getattr(exc, "run_dir", None)
         if run_dir is None:
-            print("dispersion: interrupted", file=sys.stderr)
+            print(f"dispersion: {what}", file=sys.stderr)
         else:
-            print(f"dispersion: interrupted; the finished chunks are kept in {run_dir}: "
-                  f"`dispersion run --resume --run-id {run_dir.name} --out {run_dir.parent}` "
-                  f"completes the run", file=sys.stderr)
-        return 130
+            print(f"dispersion: {what}; the finished chunks are kept in {run_dir}: "
+                  f"`{_resume_command(run_dir)}` completes the run", file=sys.stderr)
+        return code
+    except BrokenPipeError:
+        _stdout_to_devnull()
+        return 141
+    except Exception as exc:
+        if os.environ.get("DISPERSION_DEBUG", "") not in ("", "0"):
+            raise
+        run_dir = getattr(exc, "run_dir", None)
+        cause = exc.__cause__ if run_dir is not None and exc.__cause__ is not None else exc
+        if run_dir is None:
+            tail = " (unexpected; DISPERSION_DEBUG=1 shows the traceback)"
+        elif getattr(exc, "resumable", True):
+            tail = (f"; the run stopped and its finished chunks are kept in {run_dir}: "
+                    f"`{_resume_command(run_dir)}` completes the run")
+        else:
+            tail = f"; the run {run_dir} was not started: remove that directory and run again"
+        print(f"dispersion: error: {_one_line(cause)}{tail}", file=sys.stderr)
+        return 1
+    finally:
+        if installed:
+            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)

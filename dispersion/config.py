@@ -26,7 +26,9 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
+from dispersion import boundary as boundary_checks
 from dispersion.errors import ConfigError
+from dispersion.motor import motor_names
 
 NOSE_SHAPES = ("haack", "ogive", "conical", "parabolic", "elliptical")
 DISTRIBUTIONS = ("normal", "uniform", "triangular")
@@ -602,6 +604,14 @@ def load_rocket(path: str | Path) -> RocketConfig:
                                                   positive=True, high=length),
                      propellant_diameter_m=mt.float("propellant_diameter_m", required=False,
                                                     positive=True, high=diameter))
+    # A file of several motors flies the one named, never silently the first (issue 9).
+    designations = motor_names(motor.file)
+    listed = ", ".join(map(repr, designations))
+    if motor.name is None and len(designations) > 1:
+        mt._fail("name", f"is required: {motor.file} holds {len(designations)} motors "
+                         f"({listed}); give the designation of the one flown")
+    if motor.name is not None and designations and motor.name not in designations:
+        mt._fail("name", f"= {motor.name!r} is none of the motors in {motor.file}: {listed}")
     mt.done()
 
     drogue = main = None
@@ -699,10 +709,12 @@ def load_site(path: str | Path) -> SiteConfig:
             ok = (isinstance(pair, list) and len(pair) == 2
                   and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                           and math.isfinite(v) for v in pair))
-            if not ok or not (-90 <= pair[0] <= 90 and -180 <= pair[1] <= 360):
+            if not ok:
                 rg._fail("boundary_deg", f"point {i} must be [latitude_deg, longitude_deg] "
-                                         f"with |lat| <= 90, got {_show(pair)}")
+                                         f"(two finite numbers), got {_show(pair)}")
             points.append((float(pair[0]), float(pair[1])))
+        # ranges, simple polygon, pad inside, swapped lat/lon
+        boundary_checks.validate(points, lat, lon, elev, where=rg._where("boundary_deg"))
         boundary = tuple(points)
         rg.done()
 

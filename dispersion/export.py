@@ -20,6 +20,8 @@ from pathlib import Path
 from xml.sax.saxutils import escape
 
 import numpy as np
+import shapely
+from shapely.geometry.polygon import orient
 
 from dispersion import geo, stats
 
@@ -111,12 +113,9 @@ def _boundary_ring(site):
     if not bnd:
         return None
     pts = np.asarray(bnd, dtype=float).reshape(-1, 2)
-    lon, lat = pts[:, 1], pts[:, 0]
-    if lon[0] != lon[-1] or lat[0] != lat[-1]:
-        lon, lat = np.append(lon, lon[0]), np.append(lat, lat[0])
-    if _ring_area(lon, lat) < 0:
-        lon, lat = lon[::-1], lat[::-1]
-    return [[float(x), float(y)] for x, y in zip(lon, lat)]
+    # shapely closes the ring; orient(sign=1) makes the exterior counterclockwise (RFC 7946 3.1.6)
+    ring = orient(shapely.Polygon(pts[:, ::-1]), sign=1.0).exterior.coords
+    return [[float(x), float(y)] for x, y in ring]
 
 
 def _points(run_dir, summary, s, site, max_points):

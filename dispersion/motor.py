@@ -6,8 +6,9 @@ Three file formats are read, chosen by the file's suffix (case-insensitive):
     RASP engine file (format: http://www.thrustcurve.org/raspformat.shtml). ``;`` starts a
     comment, blank lines are ignored. Each motor is a 7-field header line
     ``name diameter_mm length_mm delays propellant_kg total_kg manufacturer`` followed by
-    ``time_s thrust_n`` data lines; a file may hold several motors. A file with no header at all
-    (data lines only, as some tools export) is accepted only when ``propellant_mass_kg`` is given.
+    ``time_s thrust_n`` data lines; a file may hold several motors, and then the rocket file's
+    ``name`` must say which. A file with no header at all (data lines only, as some tools
+    export) is accepted only when ``propellant_mass_kg`` is given.
 ``.rse``
     RockSim engine XML: ``<engine code= dia= len= propWt= initWt= ...><data><eng-data t= f= m=/>``
     with diameters and lengths in mm and masses in g. The per-point mass column ``m`` is not
@@ -249,7 +250,8 @@ def load_motor(path, name=None, propellant_mass_kg=None) -> Motor:
         one optional header line) file. See the module docstring for the formats.
     name : str, optional
         Which motor to take from a file holding several (the RASP header name or the RockSim
-        ``code``, compared exactly). Default: the first. For a headerless ``.eng`` or a ``.csv``
+        ``code``, compared exactly). Required when the file holds more than one: a range does
+        not fly whichever motor happens to come first. For a headerless ``.eng`` or a ``.csv``
         file, which hold one unnamed curve, ``name`` names it (default: the file stem).
     propellant_mass_kg : float, optional
         Propellant mass [kg]; overrides the file's value. Required for a ``.eng`` file without
@@ -273,14 +275,58 @@ def load_motor(path, name=None, propellant_mass_kg=None) -> Motor:
                 f"{p}: `propellant_mass_kg` must be a positive number of kg, got {mp!r}"
             )
         propellant_mass_kg = float(mp)
-    suffix = p.suffix.lower()
+    return _reader(p)(p, name, propellant_mass_kg)
+
+
+def motor_names(path) -> tuple[str, ...]:
+    """The designations of the motors a thrust-curve file holds, in file order.
+
+    The RASP header names of a ``.eng`` file, the ``code`` attributes of a ``.rse`` file; empty
+    for a file holding one unnamed curve (a headerless ``.eng``, a ``.csv``). The file is read
+    with the same parser as :func:`load_motor`, so a malformed file raises the same ConfigError.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A motor file, as for :func:`load_motor`.
+
+    Returns
+    -------
+    tuple of str
+    """
+    p = Path(path)
+    reader = _reader(p)
+    if reader is _load_rasp:
+        return tuple(m["name"] for m in _parse_rasp(p)[0])
+    if reader is _load_rse:
+        return tuple(e["attrs"]["code"] for e in _parse_rse(p))
+    return ()
+
+
+def _reader(p: Path):
     readers = {".eng": _load_rasp, ".rse": _load_rse, ".csv": _load_csv}
-    if suffix not in readers:
+    reader = readers.get(p.suffix.lower())
+    if reader is None:
         raise ConfigError(
             f"{p}: unsupported motor file type {p.suffix or '(no suffix)'!r};"
             f" expected {ACCEPTED_FORMATS}"
         )
-    return readers[suffix](p, name, propellant_mass_kg)
+    return reader
+
+
+def _pick(path: Path, names: list, name: str | None, what: str) -> int:
+    """Index of the motor called ``name`` among ``names``; with no name, the only one."""
+    listed = ", ".join(map(repr, names))
+    if name is None:
+        if len(names) > 1:
+            raise ConfigError(
+                f"{path}: the file holds {len(names)} motors ({listed}) and no `name` picks"
+                f" one; give `name` in the rocket file's [motor] table"
+            )
+        return 0
+    if name not in names:
+        raise ConfigError(f"{path}: no {what} {name!r}; the file holds {listed}")
+    return names.index(name)
 
 
 # --------------------------------------------------------------------------------------------
@@ -382,7 +428,8 @@ class _Curve:
         return np.array(t), np.array(f)
 
 
-def _load_rasp(path: Path, name: str | None, propellant_mass_kg: float | None) -> Motor:
+def _parse_rasp(path: Path):
+    """(motors, headerless curve or None, its first line) of a RASP file, every line checked."""
     text = _read_text(path)
     motors = []  # dicts: header fields, header line number, curve
     headerless = None  # curve of data lines seen before any header
@@ -417,7 +464,11 @@ def _load_rasp(path: Path, name: str | None, propellant_mass_kg: float | None) -
             f"{path}: {where}: found {_show(line)}; expected a data line 'time_s thrust_n'"
             f" (two numbers) or a 7-field RASP header line '{_RASP_HEADER}'"
         )
+    return motors, headerless, headerless_line
 
+
+def _load_rasp(path: Path, name: str | None, propellant_mass_kg: float | None) -> Motor:
+    motors, headerless, headerless_line = _parse_rasp(path)
     if headerless is not None:
         if propellant_mass_kg is None:
             raise ConfigError(
@@ -433,15 +484,7 @@ def _load_rasp(path: Path, name: str | None, propellant_mass_kg: float | None) -
         )
     # Every motor is checked, so a file with one broken curve is reported, not half-used.
     curves = [m["curve"].arrays(f"line {m['line']}") for m in motors]
-    if name is None:
-        index = 0
-    else:
-        names = [m["name"] for m in motors]
-        if name not in names:
-            raise ConfigError(
-                f"{path}: no motor named {name!r}; the file holds {', '.join(map(repr, names))}"
-            )
-        index = names.index(name)
+    index = _pick(path, [m["name"] for m in motors], name, "motor named")
     m = motors[index]
     t, f = curves[index]
     mp = propellant_mass_kg if propellant_mass_kg is not None else m["propellant_kg"]
@@ -488,7 +531,8 @@ def _rasp_header(path: Path, fields: list[str], lineno: int) -> dict:
     return header
 
 
-def _load_rse(path: Path, name: str | None, propellant_mass_kg: float | None) -> Motor:
+def _parse_rse(path: Path) -> list:
+    """The <engine> elements of a RockSim file: attributes, line and data points of each."""
     data = _read_bytes(path)
     engines = []  # dicts: attrs, line, points [(attrs, line)]
     parser = expat.ParserCreate()
@@ -517,15 +561,18 @@ def _load_rse(path: Path, name: str | None, propellant_mass_kg: float | None) ->
             f"{path}: no <engine> element found; expected a RockSim .rse file"
             f" <engine-database><engine-list><engine ...>"
         )
+    for e in engines:  # the code is how a rocket file names the engine it flies
+        if not e["attrs"].get("code"):
+            raise ConfigError(
+                f"{path}: line {e['line']}: <engine> has no 'code' attribute; expected one"
+            )
+    return engines
+
+
+def _load_rse(path: Path, name: str | None, propellant_mass_kg: float | None) -> Motor:
+    engines = _parse_rse(path)
     codes = [e["attrs"].get("code") for e in engines]
-    if name is None:
-        engine = engines[0]
-    elif name in codes:
-        engine = engines[codes.index(name)]
-    else:
-        raise ConfigError(
-            f"{path}: no engine with code {name!r}; the file holds {', '.join(map(repr, codes))}"
-        )
+    engine = engines[_pick(path, codes, name, "engine with code")]
     attrs, eline = engine["attrs"], engine["line"]
 
     def attr(key, required):
@@ -543,9 +590,7 @@ def _load_rse(path: Path, name: str | None, propellant_mass_kg: float | None) ->
             )
         return value
 
-    code = attrs.get("code")
-    if not code:
-        raise ConfigError(f"{path}: line {eline}: <engine> has no 'code' attribute; expected one")
+    code = attrs["code"]
     dia_mm = attr("dia", True)
     len_mm = attr("len", True)
     prop_g = attr("propWt", propellant_mass_kg is None)
@@ -625,4 +670,4 @@ def _bare_motor(path: Path, name, propellant_mass_kg: float, t, f) -> Motor:
                  thrust_n=f, source=path)
 
 
-__all__ = ["Motor", "load_motor", "ACCEPTED_FORMATS"]
+__all__ = ["Motor", "load_motor", "motor_names", "ACCEPTED_FORMATS"]

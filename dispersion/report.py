@@ -1,7 +1,12 @@
 """The range safety report: one self-contained HTML file (``report.html``) plus ``figures/*.png``.
 
-Order (SPEC 3.5): verdict; run facts; nominal flight; apogee histogram; one map per scenario;
-tables of ellipses and distances; sensitivity (rank correlation); assumptions and limits.
+Order (SPEC 3.5): verdict; input warnings; run facts; inputs (rocket and motor, rail, parachutes,
+each uncertainty with its size, the range boundary's vertices, the wind flown as a plot and a
+table, the run's copies of its input files); nominal flight; apogee histogram; one map per
+scenario with its tables (distances from the pad, outside-range count, the 99 % and 3-sigma
+ellipses' smallest distance to the boundary, ellipses); sensitivity (rank correlation);
+assumptions and limits. A key that an older run's manifest or summary lacks renders as a short
+"not recorded for this run" line.
 
 The HTML embeds its figures as base64 PNG, loads no script, no font and nothing from the network,
 and prints on A4 (``@media print`` rules). Every string that comes from a user's file is escaped
@@ -23,7 +28,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from dispersion import __version__, export, stats  # noqa: E402
+from dispersion import __version__, config, export, stats, wind  # noqa: E402
 
 RAIL_EXIT_MIN_MPS = 15.0
 MAP_POINTS = 2000  # scatter points drawn per map (every k-th rocket), keeps rendering fast
@@ -38,7 +43,18 @@ def _e(x):
 
 
 def _num(x, fmt="{:,.0f}", none="n/a"):
-    return none if x is None else fmt.format(x)
+    if x is None:
+        return none
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return _e(x)  # not a number (a hand-edited manifest): shown as text, escaped
+    return fmt.format(x)
+
+
+def _g(x, unit=""):
+    """A parameter value as the user wrote it (``%g``), with its unit; escaped if not a number."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return _e(x)
+    return f"{x:g}" + (f" {unit}" if unit else "")
 
 
 def _png(fig):
@@ -214,17 +230,135 @@ def _apogee_values(run_dir):
     return np.concatenate(vals) if vals else np.zeros(0)
 
 
+def _wind_profile(manifest):
+    """The wind profile flown, from ``manifest["wind"]["profile"]``, or None (older runs).
+
+    Returns
+    -------
+    dict with ndarrays ``z`` (height above the pad [m]), ``speed`` [m/s], ``from_deg`` [deg] and,
+    when recorded for the same heights, ``temperature_k`` [K] and ``pressure_pa`` [Pa]; sorted by
+    height, non-finite rows dropped.
+    """
+    w = manifest.get("wind")
+    prof = w.get("profile") if isinstance(w, dict) else None
+    if not isinstance(prof, dict) or any(prof.get(k) is None for k in ("height_agl_m", "speed_mps", "from_deg")):
+        return None
+    try:
+        z = np.asarray(prof.get("height_agl_m"), dtype=float).ravel()
+        v = np.asarray(prof.get("speed_mps"), dtype=float).ravel()
+        d = np.asarray(prof.get("from_deg"), dtype=float).ravel()
+    except (TypeError, ValueError):
+        return None
+    if z.size == 0 or z.shape != v.shape or z.shape != d.shape:
+        return None
+    out = {"z": z, "speed": v, "from_deg": d}
+    for key in ("temperature_k", "pressure_pa"):
+        try:
+            a = np.asarray(prof.get(key), dtype=float).ravel() if prof.get(key) is not None else None
+        except (TypeError, ValueError):
+            a = None
+        if a is not None and a.shape == z.shape:
+            out[key] = a
+    keep = np.isfinite(z) & np.isfinite(v) & np.isfinite(d)
+    if not keep.any():
+        return None
+    order = np.argsort(z[keep], kind="stable")
+    return {k: a[keep][order] for k, a in out.items()}
+
+
+def _wind_top(prof, summary):
+    """Top of the wind plot and table, and the highest apogee (None when unknown). [m]
+
+    15 % above the highest apogee of the run (the nominal one when no rocket reached apogee), but
+    not above the recorded profile's top when that already clears the apogee.
+    """
+    apo = (summary.get("apogee_altitude_m") or {}).get("max")
+    if not isinstance(apo, (int, float)):
+        apo = (summary.get("nominal") or {}).get("apogee_altitude_m")
+    recorded = float(prof["z"].max())
+    if isinstance(apo, (int, float)) and apo > 0:
+        top = 1.15 * float(apo)
+        return (min(top, recorded) if recorded >= apo else top), float(apo)
+    return max(recorded, 100.0), None
+
+
+def _flown_wind(prof, z):
+    """Nominal wind at heights z [m] AGL as the model flies it: components interpolated linearly
+    between the profile's nodes and held beyond its ends (:meth:`dispersion.wind.WindProfile.east_north`).
+    Returns (speed [m/s], from-direction [deg] in [0, 360))."""
+    east, north = wind.components_from(prof["speed"], prof["from_deg"])
+    return wind.speed_from(np.interp(z, prof["z"], east), np.interp(z, prof["z"], north))
+
+
+def _number(x):
+    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) else None
+
+
+def _wind_figure(prof, summary, block):
+    """Speed and from-direction of the nominal wind flown against height above the pad.
+
+    ``block`` is ``manifest["wind"]``: its ``top_agl_m`` / ``bottom_agl_m`` (the wind data's
+    extent; None for an analytic model) shade where the engine holds the data's end value.
+    """
+    top, apo = _wind_top(prof, summary)
+    z = np.linspace(0.0, top, 600)
+    speed, frm = _flown_wind(prof, z)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8), sharey=True, layout="constrained")
+    a1.plot(speed, z, color="#1f4e8c", lw=1.6)
+    nodes = (prof["z"] >= 0) & (prof["z"] <= top)
+    if np.count_nonzero(nodes) <= 80:  # few recorded levels: show them; many draw as a curve
+        a1.plot(prof["speed"][nodes], prof["z"][nodes], "o", ms=3, color="#1f4e8c")
+        a2.plot(prof["from_deg"][nodes] % 360.0, prof["z"][nodes], "o", ms=3, color="#7a3b00")
+    calm = speed < 0.05  # no direction in calm air
+    a2.plot(frm[~calm], z[~calm], ".", ms=1.6, color="#7a3b00")
+    data_top, data_bot = _number(block.get("top_agl_m")), _number(block.get("bottom_agl_m"))
+    recorded = float(prof["z"].max())
+    shades = []
+    if data_top is not None and data_top < top:
+        shades.append((max(data_top, 0.0), top, "above the wind data: its top value held"))
+    elif recorded < top:
+        shades.append((recorded, top, "above the recorded profile"))
+    if data_bot is not None and data_bot > 0:
+        shades.append((0.0, min(data_bot, top), "below the wind data: its lowest value held"))
+    for ax in (a1, a2):
+        if apo is not None:
+            ax.axhline(apo, color="#c0392b", lw=1.2, ls="--")
+        for lo, hi, _ in shades:
+            ax.axhspan(lo, hi, color="#b08900", alpha=0.14, lw=0)
+        ax.grid(alpha=0.25)
+        ax.set_ylim(0, top)
+    for lo, hi, label in shades:
+        a2.text(4, (lo + hi) / 2, label, fontsize=7.5, color="#6b4e00", va="center",
+                bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.7))
+    if apo is not None:
+        a1.text(0.02, apo, f"highest apogee {apo:,.0f} m", color="#c0392b", fontsize=8, ha="left", va="bottom",
+                transform=a1.get_yaxis_transform(), bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
+    a1.set_xlim(left=0)
+    a1.set_xlabel("wind speed [m/s]")
+    a1.set_ylabel("height above the pad [m]")
+    a2.set_xlim(0, 360)
+    a2.set_xticks([0, 90, 180, 270, 360], ["N 0", "E 90", "S 180", "W 270", "N 360"])
+    a2.set_xlabel("wind from [deg, clockwise from true north]")
+    a1.ticklabel_format(axis="y", style="plain", useOffset=False)
+    fig.suptitle("Nominal wind flown (before the per-rocket wind uncertainties)", fontsize=10)
+    return fig
+
+
 def render_figures(run_dir, summary):
     """Render the report's figures; write ``figures/*.png`` and return {name: png bytes}.
 
-    Names: ``apogee_histogram`` and ``landing_<scenario>`` for every flown scenario with landings.
-    At most :data:`MAP_POINTS` landing points are drawn per map (every k-th rocket).
+    Names: ``apogee_histogram``, ``wind_profile`` when the manifest records the wind flown, and
+    ``landing_<scenario>`` for every flown scenario with landings. At most :data:`MAP_POINTS`
+    landing points are drawn per map (every k-th rocket).
     """
     run_dir = Path(run_dir)
     manifest = stats.load_manifest(run_dir)
     site = (manifest.get("site") or {}).get("config") or {}
     bnd = stats.boundary_enu(site)
     figs = {"apogee_histogram": _png(_apogee_figure(_apogee_values(run_dir), summary))}
+    prof = _wind_profile(manifest)
+    if prof is not None:
+        figs["wind_profile"] = _png(_wind_figure(prof, summary, manifest["wind"]))
     for s in summary.get("scenarios") or []:
         blk = summary["landing"].get(s) or {}
         if not blk.get("n"):
@@ -251,6 +385,11 @@ h3 { font-size: 11.5pt; margin: 1.2em 0 0.4em 0; }
 .noboundary { color: #6b4e00; border-color: #b08900; background: #fff8e1; }
 .warn { color: #8b0000; font-weight: bold; }
 .notes { background: #fff8e1; border-left: 4px solid #b08900; padding: 0.4em 0.8em; margin: 0.6em 0; }
+.inputwarn { background: #fff1e0; border: 3px solid #b35900; color: #4a2500; padding: 0.4em 0.8em; margin: 0.6em 0; }
+.inputwarn ul { margin: 0.2em 0; }
+td.cross { color: #8b0000; background: #fdecea; font-weight: bold; }
+p.small { font-size: 9pt; color: #444; }
+td.nw { white-space: nowrap; }
 table { border-collapse: collapse; margin: 0.4em 0 0.8em 0; font-size: 9.5pt; }
 th, td { border: 1px solid #bbb; padding: 2px 7px; text-align: right; vertical-align: top; }
 th { background: #eee; }
@@ -271,7 +410,7 @@ figcaption { font-size: 9pt; color: #444; }
   h3 { page-break-after: avoid; break-after: avoid; }
   figure, table, .verdict, .scenario-head { page-break-inside: avoid; break-inside: avoid; }
   .scenario { page-break-before: always; break-before: page; }
-  .verdict, .go, .nogo, .noboundary, th, .bar { -webkit-print-color-adjust: exact; print-color-adjust: exact; }
+  .verdict, .go, .nogo, .noboundary, .inputwarn, td.cross, th, .bar { -webkit-print-color-adjust: exact; print-color-adjust: exact; }
 }
 """
 
@@ -319,7 +458,7 @@ def _ellipse_table(blk, with_latlon=True):
     return f"<table>{head}{''.join(rows)}</table>"
 
 
-def _scenario_html(s, blk, figs, max_outside):
+def _scenario_html(s, blk, figs, max_outside, has_boundary=True):
     label = export.SCENARIO_LABELS.get(s, s)
     out = [f'<section class="scenario"><h3 class="scenario-head">Landing: {_e(label)}</h3>']
     if not blk.get("n"):
@@ -366,6 +505,7 @@ def _scenario_html(s, blk, figs, max_outside):
         f"<tr><td class='l'>time of flight [s]</td><td>{_num(tm.get('mean'), '{:.0f}')}</td><td>{_num(tm.get('max'), '{:.0f}')}</td></tr></table>"
     )
     out.append("</div></div>")
+    out.append(_margin_html(blk, has_boundary))
     out.append(_ellipse_table(blk))
     out.append("</section>")
     return "".join(out)
@@ -429,8 +569,15 @@ of a Gaussian cloud, not the 99.7 % of the one-dimensional rule; the tables give
 (tested in the pad's ENU plane; polygon edges are straight lines there) with a one-sided 95 % Clopper-Pearson upper bound
 (Clopper &amp; Pearson 1934). With zero landings outside in N rockets the bound is about 3/N: a run can only demonstrate a
 probability as small as its size allows.</li>
-<li><b>What is not counted.</b> Rockets that did not finish with status ok (see the run facts) are left out of every
-statistic; the probabilities are conditional on the modelled uncertainties being the only ones.</li>
+<li><b>Which rockets count where.</b> A rocket's ascent and each of its descents end with a status (run facts and
+scenario sections). The apogee statistics, the run's extremes (such as the lowest rail exit speed) and the apogee and
+main-deployment ellipses are over the rockets whose ascent ended ok. A scenario's landing statistics (its map, ellipses,
+distances from the pad and to the boundary, landing speed and time, and the count and probability outside the range in
+its table) are over the rockets whose ascent and whose descent in that scenario both ended ok, with a finite landing
+point. The rank correlations use, for each output, the rockets its statistics use. The go / no-go verdict does not
+leave anyone out: in each scenario, every rocket flown without such a landing is counted as landing outside the range
+in the 95 % upper bound; a scenario with no such landing, or a run with fewer rockets than planned, is no-go. All
+probabilities are conditional on the modelled uncertainties being the only ones.</li>
 </ul>
 """
 
@@ -465,6 +612,413 @@ def _model_html(rcfg, nominal):
             "within 0.2 % in still air and in winds to 10 m/s from four directions, main-parachute "
             "landings within 6 % of the wind's effect on them, drogue within 11 %, ballistic within "
             "3 %.</li>")
+
+# ------------------------------------------------------------------------- the inputs flown
+
+NOT_RECORDED = "not recorded for this run (written by an older version)"
+
+
+def _short_sha(x):
+    return f"sha256 {_e(str(x)[:12])}" if x else "no sha256 recorded"
+
+
+def _latlon(lat, lon, fmt="{:.5f}"):
+    """Signed WGS84 degrees as N/S and E/W, e.g. ``32.99025 N, 106.97500 W``."""
+    def one(x, pos, neg):
+        if isinstance(x, bool) or not isinstance(x, (int, float)):
+            return _e(x if x is not None else "n/a")
+        return f"{fmt.format(abs(x))} {pos if x >= 0 else neg}"
+    return f"{one(lat, 'N', 'S')}, {one(lon, 'E', 'W')}"
+
+
+def _file_name(path):
+    return Path(str(path)).name if path else None
+
+
+def _input_files(manifest):
+    """``manifest["inputs"]`` (role, path, copy, sha256 of each input file), or None."""
+    rows = manifest.get("inputs")
+    return [r for r in rows if isinstance(r, dict)] if isinstance(rows, list) else None
+
+
+def _input_copy(run_dir, manifest, role_prefix):
+    """The run's own copy of an input file (``inputs/...``) and its record, else (None, None)."""
+    for r in _input_files(manifest) or []:
+        if str(r.get("role", "")).startswith(role_prefix) and r.get("copy"):
+            p = Path(str(r["copy"]))
+            p = p if p.is_absolute() else Path(run_dir) / p
+            if p.is_file():
+                return p, r
+    return None, None
+
+
+def _motor_facts(run_dir, manifest, mcfg):
+    """Motor facts, read from the run's copy of the motor file when it has one, else from the path
+    the rocket file named (which may have changed since the run: said so)."""
+    from dispersion import motor as motor_mod
+
+    path, rec = _input_copy(run_dir, manifest, "motor")
+    where = "the run's copy" if path is not None else "the file at its path, today"
+    if path is None and mcfg.get("file"):
+        path = Path(str(mcfg["file"]))
+    if path is None:
+        return None, "no motor file recorded"
+    try:
+        m = motor_mod.load_motor(path, name=mcfg.get("name"), propellant_mass_kg=mcfg.get("propellant_mass_kg"))
+    except Exception as exc:  # any unreadable file: the report still renders, and says why
+        return None, f"could not be read from {where} ({type(exc).__name__}: {exc})"
+    return m, where
+
+
+def _impulse_class(total_ns):
+    """NAR/TRA motor class letter: A is 1.26-2.5 N s, each next letter doubles the range."""
+    if not total_ns > 2.5:
+        return "A or smaller"
+    return chr(ord("A") + math.ceil(math.log2(total_ns / 2.5)))
+
+
+def _rocket_html(run_dir, manifest, rcfg):
+    rocket = manifest.get("rocket") or {}
+    mcfg = rcfg.get("motor") or {}
+    if not mcfg and not rcfg.get("dry_mass_kg"):
+        return f"<p>Rocket inputs: {NOT_RECORDED}.</p>"
+    rows = []
+    default = " (the built-in default rocket)" if rocket.get("default") else ""
+    rows.append(("Rocket file", f"<span class='mono'>{_e(rocket.get('path'))}</span>{_e(default)}"))
+    geom = [f"dry mass {_g(rcfg.get('dry_mass_kg'), 'kg')} (motor case included)"]
+    if rcfg.get("diameter_m") is not None:
+        geom.append(f"diameter {_g(rcfg.get('diameter_m'), 'm')}")
+    if rcfg.get("length_m") is not None:
+        geom.append(f"length {_g(rcfg.get('length_m'), 'm')}")
+    rows.append(("Rocket", ", ".join(geom)))
+    drag = rcfg.get("drag") or {}
+    if drag:
+        if drag.get("model") == "table":
+            files = ", ".join(_e(_file_name(drag.get(k))) for k in ("power_off", "power_on") if drag.get(k))
+            rows.append(("Drag", f"table (Mach, Cd): <span class='mono'>{files}</span>"))
+        else:
+            rows.append(("Drag", f"{_e(drag.get('model'))} build-up from the geometry"))
+    mass = rcfg.get("mass") or {}
+    if mass:
+        rows.append(("Attitude model", f"{_e(mass.get('attitude'))}; dry centre of mass {_g(mass.get('cg_m'), 'm')} "
+                                       f"from the nose tip, pitch inertia {_g(mass.get('pitch_inertia_kgm2'), 'kg m&sup2;')}"))
+    m, where = _motor_facts(run_dir, manifest, mcfg)
+    _, rec = _input_copy(run_dir, manifest, "motor")
+    fname = _e(_file_name(mcfg.get("file"))) or "n/a"
+    sha = f", {_short_sha(rec.get('sha256'))}" if rec else ""
+    if m is None:
+        rows.append(("Motor", f"<span class='mono'>{fname}</span>{sha}: <span class='warn'>{_e(where)}</span>"))
+    else:
+        it = m.total_impulse_ns
+        prop = f"{m.propellant_mass_kg:.3f} kg" + (" (given in the rocket file)" if mcfg.get("propellant_mass_kg") is not None else " (from the motor file)")
+        loaded = f", loaded mass {m.total_mass_kg:.3f} kg" if m.total_mass_kg is not None else ""
+        rows.append(("Motor", f"<b>{_e(m.name)}</b> from <span class='mono'>{fname}</span>{sha} (read from {_e(where)})"))
+        rows.append(("Motor figures", f"total impulse {it:,.0f} N s (class {_impulse_class(it)}), burn time {m.burn_time_s:.2f} s, "
+                                      f"average thrust {it / m.burn_time_s:,.0f} N, peak {float(m.thrust_n.max()):,.0f} N; "
+                                      f"propellant {prop}{loaded}"))
+    return _facts_table(rows)
+
+
+def _launch_html(site):
+    launch = site.get("launch") or {}
+    if not launch:
+        return f"<p>Launch rail: {NOT_RECORDED}.</p>"
+    return _facts_table([
+        ("Rail length", _g(launch.get("rail_length_m"), "m")),
+        ("Rail elevation", f"{_g(launch.get('elevation_deg'), 'deg')} from horizontal"),
+        ("Rail azimuth", f"{_g(launch.get('azimuth_deg'), 'deg')} clockwise from true north"),
+    ])
+
+
+def _recovery_html(rcfg):
+    if "drogue" not in rcfg and "main" not in rcfg:
+        return f"<p>Parachutes: {NOT_RECORDED}.</p>"
+    rows = []
+    for role in ("drogue", "main"):
+        c = rcfg.get(role)
+        if not c:
+            continue
+        if c.get("deploy") == "apogee":
+            trig = "at apogee"
+        else:
+            trig = f"descending through {_g(c.get('deploy_altitude_m'), 'm')} above the pad"
+        infl = c.get("inflation_time_s")
+        infl_txt = "instant" if infl == 0 else (_g(infl) if infl is not None else "n/a")
+        rows.append(f"<tr><td class='l'>{role}</td><td>{_g(c.get('cds_m2'))}</td><td class='l'>{trig}</td>"
+                    f"<td>{_g(c.get('delay_s'))}</td><td>{infl_txt}</td></tr>")
+    if not rows:
+        return "<p>No parachute: every rocket falls ballistic.</p>"
+    return ("<table><tr><th class='l'>parachute</th><th>drag area C<sub>d</sub>S [m&sup2;]</th><th class='l'>trigger</th>"
+            "<th>delay after the trigger [s]</th><th>inflation time [s]</th></tr>" + "".join(rows) + "</table>"
+            "<p>The delay runs from the trigger to the start of inflation; during inflation the drag area grows "
+            "to its full value.</p>")
+
+
+def _uncertainty_nominal(name, rcfg, site):
+    """The nominal value a perturbation is centred on (the mean of a normal without ``mean``)."""
+    launch = site.get("launch") or {}
+    chute = rcfg.get(name.split("_", 1)[0]) or {}
+    return {
+        "thrust_scale": 1.0, "burn_time_scale": 1.0, "cd_scale": 1.0, "wind_speed_scale": 1.0,
+        "wind_from_offset_deg": 0.0, "dry_mass_kg": rcfg.get("dry_mass_kg"),
+        "drogue_cds_m2": chute.get("cds_m2"), "main_cds_m2": chute.get("cds_m2"),
+        "drogue_delay_s": chute.get("delay_s"), "main_delay_s": chute.get("delay_s"),
+        "main_deploy_altitude_m": chute.get("deploy_altitude_m"),
+        "rail_elevation_deg": launch.get("elevation_deg"), "rail_azimuth_deg": launch.get("azimuth_deg"),
+    }.get(name)
+
+
+def _unit(name):
+    u = config.ROCKET_UNCERTAIN.get(name) or config.SITE_UNCERTAIN.get(name) or ""
+    return {"1": "", "m2": "m&sup2;"}.get(u, u)
+
+
+def _pct(x):
+    return f"{100 * x:+g} %" if isinstance(x, (int, float)) and not isinstance(x, bool) else _e(x)
+
+
+def _uncertainty_row(u, where, rcfg, site):
+    """(name, file, distribution, centre, size, limits) cells of one ``[uncertainty]`` entry."""
+    name = str(u.get("name"))
+    unit = _unit(name)
+    scale = name.endswith("_scale")
+    dist = u.get("dist")
+    nominal = _uncertainty_nominal(name, rcfg, site)
+    if dist == "normal":
+        mean = u.get("mean")
+        centre = (_g(mean, unit) if mean is not None else f"{_g(nominal, unit)} (nominal)")
+        std = u.get("std")
+        size = f"sigma {_g(std, unit)}"
+        if scale and isinstance(std, (int, float)):
+            size += f" (1-sigma {100 * std:g} %)"
+        lo, hi = u.get("low"), u.get("high")
+        if lo is not None and hi is not None:
+            limits = f"truncated to {_g(lo)} .. {_g(hi, unit)}"
+        elif lo is not None:
+            limits = f"truncated below {_g(lo, unit)}"
+        elif hi is not None:
+            limits = f"truncated above {_g(hi, unit)}"
+        else:
+            limits = "none"
+    elif dist == "uniform":
+        centre = "-"
+        size = f"{_g(u.get('low'))} .. {_g(u.get('high'), unit)}"
+        if scale and isinstance(u.get("low"), (int, float)) and isinstance(u.get("high"), (int, float)):
+            size += f" ({_pct(u['low'] - 1)} .. {_pct(u['high'] - 1)})"
+        limits = "the range"
+    elif dist == "triangular":
+        centre = f"mode {_g(u.get('mode'), unit)}"
+        size = f"{_g(u.get('low'))} .. {_g(u.get('high'), unit)}"
+        limits = "the range"
+    else:
+        centre, size, limits = "-", _e(u), "-"
+    return (f"<td class='l'>{_e(name)}</td><td class='l'>{where}</td><td class='l'>{_e(dist)}</td>"
+            f"<td class='nw'>{centre}</td><td class='nw'>{size}</td><td class='l'>{limits}</td>")
+
+
+def _uncertainty_html(manifest, rcfg, site):
+    entries = ([(u, "rocket") for u in rcfg.get("uncertainty") or [] if isinstance(u, dict)]
+               + [(u, "site") for u in site.get("uncertainty") or [] if isinstance(u, dict)])
+    names = [str(x) for x in manifest.get("uncertainty") or []]
+    if not entries:
+        if names:
+            return (f"<p>Perturbed inputs: {_e(', '.join(names))}; their sizes are {NOT_RECORDED}.</p>")
+        return "<p>No perturbed input: every rocket flies the nominal inputs.</p>"
+    rows = "".join(f"<tr>{_uncertainty_row(u, where, rcfg, site)}</tr>" for u, where in entries)
+    return ("<table><tr><th class='l'>input</th><th class='l'>file</th><th class='l'>distribution</th>"
+            "<th>mean</th><th>size</th><th class='l'>limits</th></tr>" + rows + "</table>"
+            "<p>Each rocket draws every listed input independently (sampler in the run facts); "
+            "<i>_scale</i> inputs multiply the nominal value (1 = nominal), <i>wind_from_offset_deg</i> "
+            "turns the whole wind profile, <i>wind_speed_scale</i> multiplies its speed. Inputs not "
+            "listed fly at their nominal value.</p>")
+
+
+def _boundary_html(site):
+    bnd = site.get("boundary_deg")
+    if not bnd:
+        return "<p class='warn'>No range boundary given (site file <code>[range] boundary_deg</code>).</p>"
+    enu = stats.boundary_enu(site)
+    rows = []
+    for i, v in enumerate(bnd):
+        lat, lon = (v[0], v[1]) if isinstance(v, (list, tuple)) and len(v) >= 2 else (v, None)
+        e = enu[0][i] if enu is not None and i < len(enu[0]) else None
+        n = enu[1][i] if enu is not None and i < len(enu[1]) else None
+        rows.append(f"<tr><td>{i + 1}</td><td>{_num(lat, '{:.6f}')}</td><td>{_num(lon, '{:.6f}')}</td>"
+                    f"<td>{_num(e)}</td><td>{_num(n)}</td></tr>")
+    return ("<table><tr><th>vertex</th><th>latitude [deg]</th><th>longitude [deg]</th>"
+            "<th>east of pad [m]</th><th>north of pad [m]</th></tr>" + "".join(rows) + "</table>"
+            f"<p>{len(bnd)} vertices, WGS84, closed from the last back to the first; edges are straight "
+            "lines in the pad's East-North plane, where the landings are tested against it.</p>")
+
+
+def _wind_rows(prof, top):
+    """Indices of ~20 profile nodes from the pad to ``top``: the node nearest each of 20 evenly
+    spaced heights (all nodes when there are few), plus the last node below the pad, if any."""
+    z = prof["z"]
+    inside = np.nonzero((z >= 0) & (z <= top))[0]
+    picks = set()
+    if inside.size <= 25:
+        picks.update(inside.tolist())
+    else:
+        zi = z[inside]
+        for h in np.linspace(0.0, min(top, zi[-1]), 20):
+            picks.add(int(inside[np.argmin(np.abs(zi - h))]))
+    below = np.nonzero(z < 0)[0]
+    if below.size:
+        picks.add(int(below[-1]))
+    above = np.nonzero(z > top)[0]
+    if above.size:
+        picks.add(int(above[0]))
+    return sorted(picks)
+
+
+def _wind_html(manifest, site, summary, figs):
+    w = manifest.get("wind")
+    legacy = manifest.get("wind_file") or {}
+    if not isinstance(w, dict):
+        src = (f"--wind file <span class='mono'>{_e(_file_name(legacy.get('path')))}</span>, "
+               f"{_short_sha(legacy.get('sha256'))}" if legacy.get("path") else "the site file's [wind] model")
+        return (_facts_table([("Wind", _e(site.get("wind") or "n/a")), ("Source", src)])
+                + f"<p>The wind profile flown is {NOT_RECORDED}.</p>")
+    rows = [("Wind", _e(w.get("description") or site.get("wind") or "n/a"))]
+    if w.get("source") == "file":
+        src = "--wind file (replaces the site's wind for this run)"
+    elif w.get("source") == "site":
+        src = "the site file"
+    else:
+        src = _e(w.get("source") or "n/a")
+    if w.get("path"):
+        src += f": <span class='mono'>{_e(_file_name(w.get('path')))}</span>, {_short_sha(w.get('sha256'))}"
+    rows.append(("Source", f"{src} ({_e(w.get('kind') or 'kind not recorded')})"))
+    st = w.get("station")
+    if isinstance(st, dict):
+        ident = " ".join(_e(st.get(k)) for k in ("number", "id") if st.get(k))
+        rows.append(("Station", f"{ident} {_e(st.get('name') or '')}: {_latlon(st.get('latitude_deg'), st.get('longitude_deg'), '{:.4f}')}, "
+                                f"elevation {_num(st.get('elevation_m'))} m"))
+        rows.append(("Observation time", _e(st.get("time") or "not given in the file")))
+    if w.get("header"):
+        rows.append(("File header", f"<span class='mono'>{_e(w.get('header')).replace(chr(10), '<br>')}</span>"))
+    bot, top_agl = w.get("bottom_agl_m"), w.get("top_agl_m")
+    if bot is not None or top_agl is not None:
+        rows.append(("Profile covers", f"{_num(bot)} to {_num(top_agl)} m above the pad; beyond its ends the "
+                                       "wind is held at the end value"))
+    turb = ((site.get("wind_config") or {}).get("turbulence")) or None
+    if isinstance(turb, dict):
+        rows.append(("Turbulence", f"{_g(turb.get('std_mps'), 'm/s')} standard deviation, correlation length "
+                                   f"{_g(turb.get('correlation_length_m'), 'm')}, drawn per rocket"))
+    out = [_facts_table(rows)]
+    warns = [str(x) for x in (w.get("warnings") or [])]
+    if warns:
+        out.append("<div class='inputwarn'><b>Wind warnings</b><ul>" + "".join(f"<li>{_e(x)}</li>" for x in warns)
+                   + "</ul></div>")
+    prof = _wind_profile(manifest)
+    if prof is None:
+        out.append(f"<p>The wind profile flown is {NOT_RECORDED}.</p>")
+        return "".join(out)
+    if "wind_profile" in figs:
+        out.append(f"<figure>{_img('wind_profile', figs['wind_profile'], 'wind profile flown')}<figcaption>"
+                   "Nominal wind speed and the direction it blows from against height above the pad, as flown "
+                   "(components interpolated linearly between the levels recorded in the manifest, dots when few); "
+                   "red dashed: the highest apogee of the run; shaded: outside the wind data, where the engine holds "
+                   "its end value. Each rocket scales and turns this profile by its wind uncertainties (and adds "
+                   "turbulence when configured).</figcaption></figure>")
+    top, apo = _wind_top(prof, summary)
+    has_t, has_p = "temperature_k" in prof, "pressure_pa" in prof
+    head = ("<tr><th>height above pad [m]</th><th>speed [m/s]</th><th>from [deg]</th>"
+            + ("<th>temperature [K]</th>" if has_t else "") + ("<th>pressure [hPa]</th>" if has_p else "") + "</tr>")
+    body = []
+    for i in _wind_rows(prof, top):
+        z = prof["z"][i]
+        mark = ""
+        if z < 0:
+            mark = " (below the pad)"
+        elif apo is not None and z > apo and (i == 0 or prof["z"][i - 1] <= apo):
+            mark = " (above the highest apogee)"
+        body.append(f"<tr><td>{z:,.0f}{mark}</td><td>{prof['speed'][i]:.1f}</td><td>{prof['from_deg'][i] % 360:.0f}</td>"
+                    + (f"<td>{prof['temperature_k'][i]:.1f}</td>" if has_t else "")
+                    + (f"<td>{prof['pressure_pa'][i] / 100:.1f}</td>" if has_p else "") + "</tr>")
+    out.append(f"<table>{head}{''.join(body)}</table>")
+    n_nodes = int(prof["z"].size)
+    out.append(f"<p>{len(body)} of the profile's {n_nodes:,} levels: those from the pad to 15 % above the highest "
+               "apogee (thinned to the nearest of 20 evenly spaced heights when there are more than 25), and the "
+               "nearest level on either side of that range.</p>" if len(body) < n_nodes else
+               f"<p>All {n_nodes} levels of the profile.</p>")
+    return "".join(out)
+
+
+def _inputs_files_html(manifest):
+    rows = _input_files(manifest)
+    if rows is None:
+        return f"<p>Copies of the input files: {NOT_RECORDED}.</p>"
+    if not rows:
+        return "<p>No input file copies recorded.</p>"
+    body = "".join(
+        f"<tr><td class='l'>{_e(r.get('role'))}</td><td class='l mono'>{_e(r.get('path'))}</td>"
+        f"<td class='l mono'>{_e(r.get('copy'))}</td><td class='l mono'>{_e(str(r.get('sha256') or '')[:12])}</td></tr>"
+        for r in rows)
+    return ("<table><tr><th class='l'>role</th><th class='l'>read from</th><th class='l'>copy in this run</th>"
+            "<th class='l'>sha256</th></tr>" + body + "</table>"
+            "<p>The copies are the files as they were read when the run started (paths relative to the run "
+            "directory).</p>")
+
+
+def _input_warnings(manifest, summary):
+    """Input warnings from the manifest, the summary and the wind record, in order, deduplicated;
+    None when none of them is recorded (older runs)."""
+    sources = [manifest.get("warnings"), summary.get("warnings"), (manifest.get("wind") or {}).get("warnings")
+               if isinstance(manifest.get("wind"), dict) else None]
+    if all(x is None for x in sources):
+        return None
+    seen, out = set(), []
+    for src in sources:
+        for w in src or []:
+            if str(w) not in seen:
+                seen.add(str(w))
+                out.append(str(w))
+    return out
+
+
+def _input_warnings_html(manifest, summary):
+    warns = _input_warnings(manifest, summary)
+    if warns is None:
+        return f"<p class='small'>Input warnings: {NOT_RECORDED}.</p>"
+    if not warns:
+        return "<p class='small'>Input warnings: none.</p>"
+    return ("<div class='inputwarn'><b>Input warnings: check these before trusting the run</b><ul>"
+            + "".join(f"<li>{_e(w)}</li>" for w in warns) + "</ul></div>")
+
+
+def _wall_time_html(manifest):
+    wall = manifest.get("wall_time_s")
+    sessions = [x for x in manifest.get("sessions") or [] if isinstance(x, dict)]
+    text = (f"{_num(wall, '{:.1f}')} s flying the chunks (worker start-up included), summed over "
+            f"{len(sessions) or 1} session{'s' if len(sessions) > 1 else ''}; it excludes loading the inputs, the "
+            "nominal flight, the statistics and this report, which the command line's wall time includes")
+    if len(sessions) > 1:
+        text += " (" + "; ".join(f"{_num(x.get('rockets'))} rockets in {_num(x.get('flight_wall_time_s'), '{:.1f}')} s"
+                                 for x in sessions) + ")"
+    return text
+
+
+def _margin_html(blk, has_boundary):
+    """The smallest distance from the 99 % and 3-sigma ellipses to the range boundary."""
+    if not has_boundary:
+        return ""
+    m = blk.get("boundary_margin_m")
+    if not isinstance(m, dict):
+        return f"<p>Distance from the ellipses to the range boundary: {NOT_RECORDED}.</p>"
+    cells = []
+    for key in ("ellipse_99", "three_sigma"):
+        v = m.get(key)
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            cells.append("<td>n/a</td>")
+        elif v < 0:
+            cells.append(f"<td class='cross'>{v:,.0f} CROSSES THE BOUNDARY</td>")
+        else:
+            cells.append(f"<td>{v:,.0f}</td>")
+    return ("<table><tr><th class='l'>smallest distance to the range boundary [m]</th><th>99 % ellipse</th>"
+            f"<th>3-sigma ellipse</th></tr><tr><td class='l'>positive: wholly inside, by this much at the closest; negative: it crosses, reaching this far outside</td>{''.join(cells)}</tr></table>")
+
 
 def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
     """Write ``RUN_DIR/report.html`` and ``RUN_DIR/figures/*.png`` (and the KML/GeoJSON exports).
@@ -508,6 +1062,7 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
         f"<p>Run <span class='mono'>{_e(summary.get('run_id'))}</span>, created {_e(manifest.get('created'))}, "
         f"{_num(summary.get('samples'))} simulated rockets.</p>",
         _verdict_html(summary, max_outside),
+        _input_warnings_html(manifest, summary),
     ]
     warnings = list(summary.get("notes") or [])
     rail_nom = nominal.get("rail_exit_speed_mps")
@@ -516,6 +1071,10 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
         warnings.insert(0, f"nominal rail exit speed {rail_nom:.1f} m/s is below {RAIL_EXIT_MIN_MPS:.0f} m/s: the rocket may not be stable off the rail")
     elif rail_min is not None and rail_min < RAIL_EXIT_MIN_MPS:
         warnings.insert(0, f"some perturbed rockets leave the rail at {rail_min:.1f} m/s, below {RAIL_EXIT_MIN_MPS:.0f} m/s")
+    not_ok = sum(v for k, v in (summary.get("status_counts") or {}).items() if k != "ok")
+    if not_ok:
+        warnings.append(f"{not_ok} rockets without an ok ascent are left out of the statistics but counted as "
+                        "landing outside the range in the go / no-go verdict")
     if warnings:
         parts.append("<div class='notes'><b>Warnings</b><ul>" + "".join(f"<li>{_e(w)}</li>" for w in warnings) + "</ul></div>")
 
@@ -523,20 +1082,34 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
     counts = ", ".join(f"{_e(k)} {v:,}" for k, v in (summary.get("status_counts") or {}).items()) or "none"
     bnd = site.get("boundary_deg")
     parts.append("<h2>Run</h2>")
+    site_rec = manifest.get("site") or {}
+    wind_desc = (manifest["wind"].get("description") if isinstance(manifest.get("wind"), dict) else None) or site.get("wind")
     parts.append(_facts_table([
-        ("Rocket", f"{_e(rocket_name)} <span class='mono'>({_e(rocket.get('path'))}, sha256 {_e(str(rocket.get('sha256') or '')[:12])})</span>"),
-        ("Site", f"{_e(site_name)}: {_num(site.get('latitude_deg'), '{:.5f}')} N, {_num(site.get('longitude_deg'), '{:.5f}')} E, "
-                 f"{_num(site.get('elevation_m'), '{:.0f}')} m <span class='mono'>({_e((manifest.get('site') or {}).get('path'))})</span>"),
-        ("Range boundary", f"{len(bnd)} vertices" if bnd else "<span class='warn'>none given</span>"),
-        ("Wind", _e(site.get("wind") or "n/a")),
+        ("Rocket", f"{_e(rocket_name)} <span class='mono'>({_e(rocket.get('path'))}, sha256 {_e(str(rocket.get('sha256') or '')[:12])})</span>"
+                   + (" <b>built-in default rocket</b>" if rocket.get("default") else "")),
+        ("Site", f"{_e(site_name)}: {_latlon(site.get('latitude_deg'), site.get('longitude_deg'))}, "
+                 f"{_num(site.get('elevation_m'), '{:.0f}')} m <span class='mono'>({_e(site_rec.get('path'))}, "
+                 f"sha256 {_e(str(site_rec.get('sha256') or '')[:12])})</span>"
+                 + (" <b>built-in default site</b>" if site_rec.get("default") else "")),
+        ("Range boundary", f"{len(bnd)} vertices (listed under Inputs)" if bnd else "<span class='warn'>none given</span>"),
+        ("Wind", _e(wind_desc or "n/a")),
         ("Rockets (N)", f"{_num(summary.get('samples'))} (status: {counts})"),
         ("Perturbed inputs", _e(", ".join(manifest.get("uncertainty") or []) or "none")),
         ("Seed entropy", f"<span class='mono'>{_e(manifest.get('seed_entropy'))}</span>"),
         ("Sampler, chunk size", f"{_e(manifest.get('sampler'))}, {_e(manifest.get('chunk_size'))}"),
         ("Version", f"dispersion {_e(manifest.get('version'))} (report by {_e(__version__)})"),
         ("Created (UTC)", _e(manifest.get("created"))),
-        ("Wall time", f"{_num(manifest.get('wall_time_s'), '{:.1f}')} s"),
+        ("Wall time", _wall_time_html(manifest)),
     ]))
+
+    # ---- inputs: everything the officer needs to check without opening a file
+    parts.append("<h2>Inputs</h2>")
+    parts.append("<h3>Rocket and motor</h3>" + _rocket_html(run_dir, manifest, rcfg))
+    parts.append("<h3>Launch rail and parachutes</h3>" + _launch_html(site) + _recovery_html(rcfg))
+    parts.append("<h3>Uncertainties</h3>" + _uncertainty_html(manifest, rcfg, site))
+    parts.append("<h3>Range boundary</h3>" + _boundary_html(site))
+    parts.append("<h3>Wind flown</h3>" + _wind_html(manifest, site, summary, figs))
+    parts.append("<h3>Input files</h3>" + _inputs_files_html(manifest))
 
     # ---- nominal flight
     parts.append("<h2>Nominal flight</h2>")
@@ -579,7 +1152,7 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
         "<span class='mono'>landing.geojson</span>, next to this file.</p>"
     )
     for s in summary.get("scenarios") or []:
-        parts.append(_scenario_html(s, summary["landing"].get(s) or {}, figs, max_outside))
+        parts.append(_scenario_html(s, summary["landing"].get(s) or {}, figs, max_outside, bool(site.get("boundary_deg"))))
     for key, title in (("apogee_position", "Apogee position"), ("main_deploy", "Main-parachute deployment point")):
         blk = summary.get(key) or {}
         if blk.get("n"):
@@ -595,8 +1168,8 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
     else:
         scen = "<i>main</i> = the rocket's one parachute opens (nominal);"
     parts.append(_ASSUMPTIONS.replace("{model}", _model_html(rcfg, nominal))
-                 .replace("{wind}", _e(site.get("wind") or "as configured"))
-                 .replace("{scenarios}", scen))
+                 .replace("{scenarios}", scen)
+                 .replace("{wind}", _e(wind_desc or "as configured")))
     parts.append(f"<p style='font-size:8.5pt;color:#555'>Generated by dispersion {_e(__version__)}. "
                  "Files: summary.json, landing.kml, landing.geojson, figures/, samples/ (one Parquet row per rocket).</p>")
     parts.append("</body></html>\n")

@@ -7,7 +7,14 @@ when complete. Only a few numbers travel back to the parent, which records each 
 ``manifest.json`` (rewritten atomically). A run killed at any point leaves only complete part
 files, and ``--resume`` with the same run id flies just the missing chunks: the content of a chunk
 depends on the seed, the sampler and the chunk size alone, so the resumed run is identical to an
-uninterrupted one.
+uninterrupted one. Each part's SHA-256 and row count go into its manifest entry when it is
+written; ``--resume`` flies again any part that is missing or no longer matches them, and
+``stats``, ``report`` and ``check`` refuse a run whose parts do not match
+(:func:`dispersion.stats.verify_parts`).
+
+Before the first chunk, ``inputs/`` receives a byte copy of every file the run read (rocket and site
+TOML, motor, drag tables, wind profile or sounding, ``--wind`` file), so that the run can be re-read
+after its inputs change (SPEC 3.1).
 
 Everything that can be wrong with the inputs is checked before the run directory is created.
 """
@@ -25,6 +32,7 @@ import os
 import re
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,6 +47,7 @@ RUN_ID = re.compile(r"^[A-Za-z0-9_.\-]+$")
 PART = "part-{:05d}.parquet"
 DEFAULT_N = 5000
 DEFAULT_CHUNK = 4000  # ~230 MB per worker; per-step overhead is amortised over more rockets
+INPUTS = "inputs"  # the run's copies of its input files
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -47,6 +56,19 @@ class RunInterrupted(KeyboardInterrupt):
     def __init__(self, run_dir: Path):
         super().__init__(str(run_dir))
         self.run_dir = Path(run_dir)
+
+
+class RunFailed(Exception):
+    """An unexpected failure (disk full included) after the run directory was created.
+
+    The finished chunks are on disk; ``resumable`` says whether the manifest was written, so that
+    ``--resume`` can finish the run. The original exception is ``__cause__``.
+    """
+
+    def __init__(self, run_dir: Path, exc: BaseException):
+        super().__init__(f"{run_dir}: {exc}")
+        self.run_dir = Path(run_dir)
+        self.resumable = (self.run_dir / "manifest.json").is_file()
 
 
 @dataclass(frozen=True)
@@ -80,6 +102,62 @@ def load_inputs(rocket_path=None, site_path=None, wind_file=None) -> Inputs:
     if env.turbulence_std_mps > 0:
         env = dataclasses.replace(env, turbulence_top_m=turbulence_top(vehicle, env))
     return Inputs(rocket, site, vehicle, env, wind_path)
+
+
+def is_default(path, default) -> bool:
+    """Whether a config file is the embedded default (``run`` and ``fly`` without that file)."""
+    return Path(path).resolve() == Path(default).resolve()
+
+
+def describe_inputs(inputs: Inputs) -> list[str]:
+    """Which rocket, site and wind file are flown, with their paths (issue 9, item 7).
+
+    One line each, e.g. ``rocket: Thesis rocket, /.../thesis-rocket.toml (built-in default)``;
+    ``run`` prints them to stderr before it flies, so that no default is used silently.
+    """
+    lines = []
+    for what, cfg, default in (("rocket", inputs.rocket, config.default_rocket_path()),
+                               ("site", inputs.site, config.default_site_path())):
+        note = " (built-in default)" if is_default(cfg.path, default) else ""
+        lines.append(f"{what}: {cfg.name}, {cfg.path}{note}")
+    if inputs.wind_file is not None:
+        lines.append(f"wind: {inputs.wind_file} (--wind, replaces the site's wind)")
+    return lines
+
+
+def input_files(inputs: Inputs) -> list[tuple[str, Path]]:
+    """Every file the run reads, by role: (role, absolute path) pairs (SPEC 3.1).
+
+    Roles: rocket, site, motor, drag_power_off, drag_power_on, wind_profile, sounding, wind_file.
+    """
+    r, s = inputs.rocket, inputs.site
+    files = (("rocket", r.path), ("site", s.path), ("motor", r.motor.file),
+             ("drag_power_off", r.drag.power_off), ("drag_power_on", r.drag.power_on),
+             ("wind_profile", s.wind.profile), ("sounding", s.atmosphere.sounding),
+             ("wind_file", inputs.wind_file))
+    return [(role, Path(path).resolve()) for role, path in files if path is not None]
+
+
+def copy_inputs(run_dir: Path, inputs: Inputs) -> list[dict]:
+    """Copy every input file into ``RUN_DIR/inputs/`` byte for byte; return the manifest entries.
+
+    A copy is named ``<role>-<file name>`` (roles are unique, so names cannot collide) and written
+    atomically. A copy already there, from the first session of a resumed run, is kept as it is:
+    resume has checked that the inputs' contents match the manifest's digests.
+    Entries: ``{"role", "path" (original, absolute), "copy" (relative to the run), "sha256"}``.
+    """
+    entries = []
+    for role, path in input_files(inputs):
+        copy = f"{INPUTS}/{role}-{path.name}"
+        dest = Path(run_dir) / copy
+        if dest.is_file():
+            data = dest.read_bytes()
+        else:
+            data = path.read_bytes()
+            stats.atomic_write_bytes(dest, data)
+        entries.append({"role": role, "path": str(path), "copy": copy,
+                        "sha256": hashlib.sha256(data).hexdigest()})
+    return entries
 
 
 @functools.lru_cache(maxsize=1)
@@ -192,30 +270,50 @@ def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n
     params, turbulence = draw_chunk(inputs, entropy, k, n, sampler)
     result = flight.fly(inputs.vehicle, inputs.env, params, turbulence, n=n)
     table = chunk_table(inputs, run_id, first_id, params, result)
+    # Serialised in memory (a part is a few MB) so that the hash is of exactly the bytes written.
+    buf = pa.BufferOutputStream()
+    pq.write_table(table, buf, compression="zstd")
+    data = buf.getvalue()
     samples = Path(run_dir) / "samples"
     final = samples / PART.format(k)
     tmp = samples / f".{final.name}.{os.getpid()}.tmp"
     try:
-        with open(tmp, "wb") as fh:
-            pq.write_table(table, fh, compression="zstd")
-            fh.flush()
-            os.fsync(fh.fileno())  # on disk before the name says "complete"
+        _write_part(tmp, data)
         os.replace(tmp, final)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)  # disk full or interrupted: no half-written part is left
         raise
     counts = {name: int(c) for name, c in
               zip(*np.unique(result.status_names().astype(str), return_counts=True))}
-    return {"index": k, "rows": n, "file": final.name, "status_counts": counts,
-            "rocket_steps": int(result.steps), "seconds": time.perf_counter() - t0}
+    return {"index": k, "rows": n, "file": final.name, "sha256": hashlib.sha256(data).hexdigest(),
+            "status_counts": counts, "rocket_steps": int(result.steps),
+            "seconds": time.perf_counter() - t0}
 
 
-def chunk_complete(path: Path, rows: int) -> bool:
-    """A part file counts as done when it opens and holds the expected number of rows."""
-    try:
-        return pq.ParquetFile(path).metadata.num_rows == rows
-    except Exception:  # unreadable, truncated or absent: fly it again
-        return False
+def _write_part(path: Path, data) -> None:
+    """Write a part's bytes and make them durable before the rename says "complete"."""
+    with open(path, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def part_problem(path: Path, rows: int, sha256: str | None = None) -> str | None:
+    """Why a part file cannot count as its chunk (None: it can). Resume flies such chunks again.
+
+    With the SHA-256 the manifest recorded when the part was written, the bytes must match it.
+    Without one (a part renamed just before its run was killed, so never recorded) the file must
+    decode in full and hold ``rows`` rows.
+    """
+    if not path.is_file():
+        return "missing"
+    problem = stats.part_problem(path, rows, sha256)
+    if problem is None and sha256 is None:
+        try:
+            pq.read_table(path)
+        except Exception as exc:  # noqa: BLE001 - any decoding failure means: fly it again
+            return f"unreadable Parquet ({type(exc).__name__})"
+    return problem
 
 
 # ---------------------------------------------------------------------------------------------
@@ -224,25 +322,6 @@ def chunk_complete(path: Path, rows: int) -> bool:
 
 def _atomic_json(path: Path, obj) -> None:
     stats.atomic_write_text(path, json.dumps(obj, indent=1, allow_nan=False))
-
-
-def _wind_description(inputs: Inputs) -> str:
-    w = inputs.site.wind
-    if inputs.wind_file is not None:
-        text = f"from file {inputs.wind_file.name}"
-    elif w.model == "constant":
-        text = f"constant {w.speed_mps:g} m/s from {w.from_deg:g} deg"
-    elif w.model == "power_law":
-        text = (f"power law {w.speed_mps:g} m/s at {w.reference_height_m:g} m from "
-                f"{w.from_deg:g} deg, exponent {w.exponent:g}")
-    elif w.model == "profile":
-        text = f"profile {w.profile.name}"
-    else:
-        text = f"sounding {inputs.site.atmosphere.sounding.name}"
-    if w.turbulence is not None:
-        text += (f"; turbulence {w.turbulence.std_mps:g} m/s, correlation "
-                 f"{w.turbulence.correlation_length_m:g} m")
-    return text
 
 
 def _nominal_summary(inputs: Inputs) -> dict:
@@ -262,7 +341,10 @@ def new_manifest(inputs: Inputs, run_id: str, entropy: int, sampler: str, n: int
     digests = inputs.digests()
     site_cfg = config.to_dict(inputs.site)
     site_cfg["wind_config"] = site_cfg.pop("wind")
-    site_cfg["wind"] = _wind_description(inputs)
+    nominal = _nominal_summary(inputs)
+    from dispersion import windinfo
+    wind = windinfo.describe(inputs, nominal["apogee_altitude_m"])  # warns at the nominal apogee
+    site_cfg["wind"] = wind["description"]
     n_chunks = -(-n // chunk_size)
     return {
         "run_id": run_id,
@@ -276,11 +358,16 @@ def new_manifest(inputs: Inputs, run_id: str, entropy: int, sampler: str, n: int
         "uncertainty": [d.name for d in inputs.distributions],
         "scenarios": list(inputs.vehicle.scenarios),
         "rocket": {"path": str(inputs.rocket.path), "sha256": digests["rocket"],
+                   "default": is_default(inputs.rocket.path, config.default_rocket_path()),
                    "config": config.to_dict(inputs.rocket)},
-        "site": {"path": str(inputs.site.path), "sha256": digests["site"], "config": site_cfg},
+        "site": {"path": str(inputs.site.path), "sha256": digests["site"],
+                 "default": is_default(inputs.site.path, config.default_site_path()),
+                 "config": site_cfg},
         "wind_file": ({"path": str(inputs.wind_file), "sha256": digests["wind"]}
                       if inputs.wind_file else None),
-        "nominal": _nominal_summary(inputs),
+        "nominal": nominal,
+        "wind": wind,
+        "warnings": list(wind["warnings"]),
         "chunks": [{"index": k, "status": "pending", "file": PART.format(k),
                     "rows": min(chunk_size, n - k * chunk_size)} for k in range(n_chunks)],
         "wall_time_s": 0.0,
@@ -326,8 +413,10 @@ def _parallel(jobs: int, backend: str, scheduler: str | None):
             return joblib.parallel_config(backend="dask"), client
         # Client.close() leaves a cluster it was handed running: close ours too, or every run
         # leaves a scheduler and `jobs` worker processes behind in the calling process.
+        # Its workers ignore SIGINT: a Ctrl-C reaches the whole process group, and this process
+        # stops them (each would otherwise print a KeyboardInterrupt traceback).
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=None, preload=[_WORKER_IGNORES_SIGINT])
         closer = _ClientAndCluster(Client(cluster), cluster)
         return joblib.parallel_config(backend="dask"), closer
     return joblib.parallel_config(backend="loky", n_jobs=jobs), None
@@ -360,6 +449,11 @@ def _probe_scheduler(address: str) -> None:
                           f"({type(exc).__name__}: {exc})") from None
 
 
+# A Dask preload given as source text (distributed.preloading): run in each worker process of
+# our LocalCluster, in its main thread, when the worker starts.
+_WORKER_IGNORES_SIGINT = "import signal\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\n"
+
+
 class _ClientAndCluster:
     def __init__(self, client, cluster):
         self.client, self.cluster = client, cluster
@@ -371,6 +465,33 @@ class _ClientAndCluster:
             self.cluster.close()
 
 
+def _silence_logs() -> None:
+    """Silence distributed's, tornado's and asyncio's loggers in this process, for good.
+
+    Used once a run is stopping: each task still running is cancelled on the way down, and
+    distributed logs it (in the workers and here, some of it from callbacks that fire after
+    the client is closed); the user asked for the stop, or a one-line error says why.
+    """
+    import logging
+
+    roots = ("distributed", "tornado", "asyncio")
+    for name in [*roots, *logging.root.manager.loggerDict]:
+        if name.split(".")[0] in roots:
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def _close_quietly(closer) -> None:
+    """Close the Dask client (and our LocalCluster, whose workers are silenced first) after an
+    interruption or failure, without a line of output: the run's own exception is reported."""
+    _silence_logs()
+    try:
+        if isinstance(closer, _ClientAndCluster):  # never touch the logs of someone's cluster
+            closer.client.run(_silence_logs)
+        closer.close()
+    except BaseException:  # noqa: BLE001 - a second Ctrl-C or a dead worker: we stop anyway
+        pass
+
+
 def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None = None,
         jobs: int = 1, chunk_size: int | None = None, out_dir="results",
         run_id: str | None = None, resume: bool = False, sampler: str | None = None,
@@ -380,8 +501,10 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
 
     ``n``, ``chunk_size``, ``sampler`` default to 5000, 4000 and ``random``; when resuming, what
     is not given (the rocket and site files included) is taken from the run's manifest, and what
-    is given must match it. Raises ConfigError (nothing written) for bad inputs;
-    KeyboardInterrupt leaves a resumable run.
+    is given must match it. Raises ConfigError (nothing written) for bad inputs. Once the run
+    directory exists, KeyboardInterrupt (Ctrl-C, and SIGTERM through the CLI's handler) becomes
+    RunInterrupted and any other exception (disk full included) RunFailed, both naming the run
+    directory; either leaves only complete parts, and ``--resume`` finishes the run.
     """
     if resume and run_id is None:
         raise ConfigError("--resume: needs the --run-id of the run to resume")
@@ -459,19 +582,21 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
                               f"process; choose another --run-id") from None
         except OSError as exc:
             raise ConfigError(f"{out_dir}: --out cannot hold a run ({exc.strerror})") from None
-        _atomic_json(manifest_path, manifest)
+        with _kept_on_failure(run_dir):
+            _atomic_json(manifest_path, manifest)
 
-    with _run_lock(run_dir):
+    for line in describe_inputs(inputs):
+        print(f"dispersion: {line}", file=sys.stderr)
+    for text in manifest.get("warnings", []):  # resumed runs say them again
+        print(f"dispersion: warning: {text}", file=sys.stderr)
+    with _run_lock(run_dir), _kept_on_failure(run_dir):
         samples = run_dir / "samples"
         for stale in samples.glob(".part-*.tmp"):
             stale.unlink()  # left by a killed worker
-        todo = []
-        for chunk in manifest["chunks"]:
-            if chunk_complete(samples / chunk["file"], chunk["rows"]):
-                chunk["status"] = "done"
-            else:
-                chunk["status"] = "pending"
-                todo.append(chunk)
+        manifest["inputs"] = copy_inputs(run_dir, inputs)
+        todo = _chunks_to_fly(manifest, samples)
+        if todo:
+            manifest["complete"] = False
         _atomic_json(manifest_path, manifest)
 
         t0 = time.perf_counter()
@@ -489,8 +614,6 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
             if todo:
                 _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs,
                             backend, scheduler, manifest, manifest_path, bar, t0, wall_before)
-        except KeyboardInterrupt:
-            raise RunInterrupted(run_dir) from None
         finally:
             bar.close()
         manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
@@ -506,6 +629,51 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         return run_dir
 
 
+@contextlib.contextmanager
+def _kept_on_failure(run_dir: Path):
+    """Turn an interruption or failure inside the run directory into one that names it.
+
+    ConfigError (bad input, the run's lock held by another process) passes as it is.
+    """
+    try:
+        yield
+    except RunInterrupted:
+        raise
+    except KeyboardInterrupt:
+        raise RunInterrupted(run_dir) from None
+    except ConfigError:
+        raise
+    except Exception as exc:
+        raise RunFailed(run_dir, exc) from exc
+
+
+def _chunks_to_fly(manifest: dict, samples: Path) -> list[dict]:
+    """Mark each chunk done or pending from its part file; return the pending ones.
+
+    A part that is missing, or whose bytes or rows no longer match its manifest entry, is deleted
+    and flown again (with a note on stderr when the manifest had it done). A complete part that
+    was never recorded (its run was killed between the rename and the manifest write) gets its
+    hash recorded now.
+    """
+    todo = []
+    for chunk in manifest["chunks"]:
+        path = samples / chunk["file"]
+        problem = part_problem(path, chunk["rows"], chunk.get("sha256"))
+        if problem is None:
+            chunk["status"] = "done"
+            if chunk.get("sha256") is None:
+                chunk["sha256"] = stats.file_sha256(path)
+            continue
+        if chunk.get("status") == "done":
+            print(f"dispersion: note: {path}: {problem}; flying chunk {chunk['index']} again",
+                  file=sys.stderr)
+        path.unlink(missing_ok=True)
+        chunk.pop("sha256", None)
+        chunk["status"] = "pending"
+        todo.append(chunk)
+    return todo
+
+
 def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs, backend,
                 scheduler, manifest, manifest_path, bar, t0, wall_before):
     import joblib
@@ -519,8 +687,9 @@ def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, job
 
     def record(info):
         chunk = by_index[info["index"]]
-        chunk.update(status="done", status_counts=info["status_counts"],
-                     rocket_steps=info["rocket_steps"], seconds=round(info["seconds"], 3))
+        chunk.update(status="done", sha256=info["sha256"],
+                     status_counts=info["status_counts"], rocket_steps=info["rocket_steps"],
+                     seconds=round(info["seconds"], 3))
         manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
         _atomic_json(manifest_path, manifest)
         bar.update(info["rows"])
@@ -533,9 +702,15 @@ def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, job
         return
     context, client = _parallel(jobs, backend, scheduler)
     try:
-        with context:
+        with context, warnings.catch_warnings():
+            # joblib says so when a stop cancels the chunks in flight; they are flown on resume
+            warnings.filterwarnings("ignore", message=r"\d+ tasks which were still being "
+                                    r"processed by the workers have been cancelled")
             for info in joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")(calls):
                 record(info)
-    finally:
+    except BaseException:
         if client is not None:
-            client.close()
+            _close_quietly(client)
+        raise
+    if client is not None:
+        client.close()

@@ -27,12 +27,19 @@ orientation
     Azimuth of the major axis, degrees clockwise from true north, in [0, 180).
 outside_range
     Landings outside the site's boundary polygon. The polygon's vertices (lat/lon) are converted to
-    the pad's ENU tangent plane with :mod:`dispersion.geo` and the test is the even-odd crossing
-    rule on (east, north), the frame the landings are computed in. Edges are straight in that plane
-    (close to geodesics near the pad: a 20 km edge differs from a straight line in lat/lon by a few
-    metres). ``upper_95`` is the one-sided 95 % Clopper-Pearson upper bound on the probability
-    (Clopper & Pearson, Biometrika 26, 1934): ``beta.ppf(0.95, k + 1, n - k)``, 1.0 when k = n;
-    about 3 / n when k = 0.
+    the pad's ENU tangent plane with :mod:`dispersion.geo` and the test is shapely's (GEOS)
+    point-in-polygon on (east, north), the frame the landings are computed in, with the polygon
+    closed: a landing exactly on the boundary line is inside (:func:`dispersion.boundary.contains`).
+    Edges are straight in that plane (close to geodesics near the pad: a 20 km edge differs from a
+    straight line in lat/lon by a few metres). ``upper_95`` is the one-sided 95 % Clopper-Pearson
+    upper bound on the probability (Clopper & Pearson, Biometrika 26, 1934):
+    ``beta.ppf(0.95, k + 1, n - k)``, 1.0 when k = n; about 3 / n when k = 0.
+boundary_margin_m
+    Per scenario, the signed distance from the 99 % containment ellipse (``ellipse_99``) and from
+    the three-sigma ellipse (``three_sigma``) to the boundary, in metres: positive = the ellipse
+    lies wholly inside the range and this is its smallest distance to the boundary line; negative
+    = it crosses the boundary and this is minus the largest distance by which it reaches outside
+    (:func:`dispersion.boundary.ellipse_margin_m`, which states its accuracy).
 """
 
 import json
@@ -47,7 +54,9 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from scipy import stats as _sps
 
-from dispersion import geo
+from dispersion import boundary as range_boundary
+from dispersion import geo, windinfo
+from dispersion.errors import ConfigError as _ConfigError
 from dispersion.flight import SCENARIOS
 CONTAINMENT_P = (0.50, 0.90, 0.95, 0.99)
 SUMMARY_VERSION = 1
@@ -111,38 +120,50 @@ def _iter_batches(run_dir, columns):
     """Yield dicts of numpy arrays (one per requested column) batch by batch over the dataset.
 
     A column missing from a file comes back as NaN (float) or "" (``status``). ``status`` is an
-    object array of str; every other column float64 (``sample_id`` int64).
+    object array of str; every other column float64 (``sample_id`` int64). A file pyarrow cannot
+    read raises DamagedRun naming it (one line, no pyarrow traceback).
     """
     for path in sample_files(run_dir):
-        pf = pq.ParquetFile(path)
-        names = set(pf.schema_arrow.names)
-        present = [c for c in columns if c in names]
-        if not present:
-            # still need the row count for NaN-filled columns
-            n = pf.metadata.num_rows
-            if n:
-                yield {c: _missing(c, n) for c in columns}
-            continue
-        for batch in pf.iter_batches(batch_size=_BATCH_ROWS, columns=present):
-            n = batch.num_rows
-            out = {}
-            for c in columns:
-                if c not in names:
-                    out[c] = _missing(c, n)
-                    continue
-                col = batch.column(batch.schema.get_field_index(c))
-                if _is_status(c):
-                    if pa.types.is_dictionary(col.type):
-                        col = col.dictionary_decode()
-                    out[c] = np.asarray(col.fill_null("").to_numpy(zero_copy_only=False), dtype=object)
-                elif c == "sample_id":
-                    out[c] = col.to_numpy(zero_copy_only=False)
-                else:
-                    out[c] = np.asarray(
-                        pc.cast(col, pa.float64()).fill_null(np.nan).to_numpy(zero_copy_only=False),
-                        dtype=float,
-                    )
-            yield out
+        try:
+            yield from _file_batches(path, columns)
+        except (pa.ArrowException, OSError) as exc:
+            reason = " ".join(str(exc).split())[:200]
+            raise DamagedRun(damage_advice(run_dir, [(path, f"unreadable Parquet "
+                                                            f"({type(exc).__name__}: {reason})")])
+                             ) from None
+
+
+def _file_batches(path, columns):
+    """:func:`_iter_batches` for one part file."""
+    pf = pq.ParquetFile(path)
+    names = set(pf.schema_arrow.names)
+    present = [c for c in columns if c in names]
+    if not present:
+        # still need the row count for NaN-filled columns
+        n = pf.metadata.num_rows
+        if n:
+            yield {c: _missing(c, n) for c in columns}
+        return
+    for batch in pf.iter_batches(batch_size=_BATCH_ROWS, columns=present):
+        n = batch.num_rows
+        out = {}
+        for c in columns:
+            if c not in names:
+                out[c] = _missing(c, n)
+                continue
+            col = batch.column(batch.schema.get_field_index(c))
+            if _is_status(c):
+                if pa.types.is_dictionary(col.type):
+                    col = col.dictionary_decode()
+                out[c] = np.asarray(col.fill_null("").to_numpy(zero_copy_only=False), dtype=object)
+            elif c == "sample_id":
+                out[c] = col.to_numpy(zero_copy_only=False)
+            else:
+                out[c] = np.asarray(
+                    pc.cast(col, pa.float64()).fill_null(np.nan).to_numpy(zero_copy_only=False),
+                    dtype=float,
+                )
+        yield out
 
 
 def _is_status(column):
@@ -294,7 +315,7 @@ def ellipse_outline(center_east_m, center_north_m, semi_major_m, semi_minor_m, o
 
 
 def points_in_polygon(x, y, poly_x, poly_y):
-    """Even-odd (crossing-number) point-in-polygon test, vectorised over points.
+    """Which points lie in the polygon: :func:`dispersion.boundary.contains` (kept for callers).
 
     Parameters
     ----------
@@ -306,23 +327,9 @@ def points_in_polygon(x, y, poly_x, poly_y):
     Returns
     -------
     inside : ndarray of bool, shape (N,)
-        Points exactly on an edge may fall either side (half-open rule); NaN points are outside.
+        Closed polygon: points on an edge are inside; NaN points are outside.
     """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    px = np.asarray(poly_x, dtype=float)
-    py = np.asarray(poly_y, dtype=float)
-    inside = np.zeros(x.shape, dtype=bool)
-    nv = px.size
-    for i in range(nv):
-        x1, y1 = px[i], py[i]
-        x2, y2 = px[(i + 1) % nv], py[(i + 1) % nv]
-        if y1 == y2:
-            continue  # a horizontal edge is never crossed by a horizontal ray under the half-open rule
-        crosses = (y1 > y) != (y2 > y)
-        x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
-        inside ^= crosses & (x < x_at)
-    return inside
+    return range_boundary.contains((poly_x, poly_y), x, y)
 
 
 def boundary_enu(site_config):
@@ -342,10 +349,7 @@ def boundary_enu(site_config):
     boundary = (site_config or {}).get("boundary_deg")
     if not boundary:
         return None
-    pts = np.asarray(boundary, dtype=float).reshape(-1, 2)
-    lat0, lon0, h0 = _pad(site_config)
-    east, north, _ = geo.geodetic_to_enu(pts[:, 0], pts[:, 1], h0, lat0, lon0, h0)
-    return np.asarray(east), np.asarray(north)
+    return range_boundary.enu_vertices(boundary, *_pad(site_config))
 
 
 def _pad(site_config):
@@ -525,6 +529,7 @@ def summarize(run_dir):
     rocket_cfg = (manifest.get("rocket") or {}).get("config") or {}
     clouds = _clouds()
     bnd = boundary_enu(site_cfg)
+    bpoly = range_boundary.polygon(bnd) if bnd is not None else None
 
     # ---- pass 1: counts, moments, apogee and distance values, outside counts ---------------
     cols = (["status", "apogee_altitude_m"] + [f"landing_{s}_status" for s in SCENARIOS]
@@ -566,7 +571,7 @@ def summarize(run_dir):
                 dist_vals[s].append(np.hypot(e[m], n[m]))
                 dist_mask[s].append(m)
                 if bnd is not None:
-                    outside[s] += int(np.count_nonzero(~points_in_polygon(e[m], n[m], *bnd)))
+                    outside[s] += int(np.count_nonzero(~range_boundary.contains(bpoly, e[m], n[m])))
         for c in _EXTRA_OUTPUTS:
             v = b[c]
             extra[c].add(v[ok & np.isfinite(v)])
@@ -630,6 +635,7 @@ def summarize(run_dir):
                 if s in scenarios
                 else "scenario not flown by this rocket"
             )
+        blk["boundary_margin_m"] = _boundary_margins(bpoly, blk) if bpoly is not None else None
         if bnd is None or n == 0:
             blk["outside_range"] = None
         else:
@@ -672,11 +678,13 @@ def summarize(run_dir):
     not_ok = {k: v for k, v in status_counts.items() if k != "ok"}
     if not_ok:
         notes.append(
-            "rockets without status ok are excluded from every statistic: "
+            "rockets without status ok are left out of the statistics and counted as landing "
+            "outside in the go / no-go verdict: "
             + ", ".join(f"{k} {v}" for k, v in sorted(not_ok.items()))
         )
     if bnd is None:
         notes.append("site has no range boundary (boundary_deg): outside_range not computed")
+    warnings = _run_warnings(manifest, apogee)
 
     summary = {
         "summary_version": SUMMARY_VERSION,
@@ -693,17 +701,52 @@ def summarize(run_dir):
         "range": {
             "boundary": bnd is not None,
             "boundary_deg": site_cfg.get("boundary_deg") if bnd is not None else None,
-            "method": "even-odd point in polygon on the pad's ENU tangent plane",
+            "method": "point in closed polygon (shapely/GEOS) on the pad's ENU tangent plane",
         },
         "scenarios": scenarios,
-        "rocket": {"name": rocket_cfg.get("name")},
+        "rocket": {"name": rocket_cfg.get("name"),
+                   "path": (manifest.get("rocket") or {}).get("path"),
+                   "default": (manifest.get("rocket") or {}).get("default")},
         "site": {
-            k: site_cfg.get(k) for k in ("name", "latitude_deg", "longitude_deg", "elevation_m", "wind")
-        },
+            **{k: site_cfg.get(k) for k in ("name", "latitude_deg", "longitude_deg",
+                                            "elevation_m", "wind")},
+            "path": (manifest.get("site") or {}).get("path"),
+            "default": (manifest.get("site") or {}).get("default")},
         "nominal": manifest.get("nominal"),
         "notes": notes,
+        "warnings": warnings,
     }
     return _json_clean(summary)
+
+
+def _run_warnings(manifest, apogee):
+    """The run's input warnings (the manifest's, from the start of the run), and one more when
+    the highest apogee flown rises above the wind data although the nominal apogee did not."""
+    warnings = list(manifest.get("warnings") or [])
+    wind_block = manifest.get("wind")
+    if wind_block and apogee.size and np.isfinite(apogee).any():
+        nominal = (manifest.get("nominal") or {}).get("apogee_altitude_m")
+        highest = float(np.nanmax(apogee))
+        if nominal is None or windinfo.coverage_warning(wind_block, nominal) is None:
+            late = windinfo.coverage_warning(wind_block, highest)
+            if late is not None:
+                warnings.append(late.replace("the apogee of", "the highest apogee flown,", 1))
+    return warnings
+
+
+def _boundary_margins(bpoly, blk):
+    """``boundary_margin_m`` of one scenario block: signed distance [m] of its 99 % containment
+    ellipse and of its three-sigma ellipse to the boundary (None for an ellipse that does not
+    exist); see :func:`dispersion.boundary.ellipse_margin_m`."""
+    def margin(ell):
+        if not ell or ell.get("semi_major_m") is None:
+            return None
+        return range_boundary.ellipse_margin_m(
+            bpoly, ell["center_east_m"], ell["center_north_m"], ell["semi_major_m"],
+            ell["semi_minor_m"], ell["orientation_deg"])
+
+    e99 = next((e for e in blk.get("ellipses") or [] if e.get("p") == 0.99), None)
+    return {"ellipse_99": margin(e99), "three_sigma": margin(blk.get("three_sigma"))}
 
 
 def _moment_stats(mo):
@@ -838,8 +881,17 @@ def verdict(summary, max_outside=1e-3):
 def check(run_dir, max_outside=1e-3):
     """``dispersion check``: 0 go, 3 no-go, 2 no boundary; returns (exit_code, lines).
 
-    Reads ``summary.json`` if present, else summarises the run.
+    Verifies first that the part files on disk match the manifest (:func:`verify_parts`: each
+    part present, with its recorded hash and row count, and no part unknown to it): on a
+    mismatch the run is no-go, one line per damaged part and the command that repairs it, since
+    ``summary.json`` may describe rockets no longer on disk. Then reads ``summary.json`` if
+    present, else summarises the run.
     """
+    problems = verify_parts(run_dir)
+    if problems:
+        lines = [f"NO-GO the samples do not match the manifest: {path}: {problem}"
+                 for path, problem in problems]
+        return 3, lines + [f"summary.json was not used; {damage_remedy(run_dir, problems)}"]
     summary = read_summary(run_dir)
     code, lines = verdict(summary, max_outside)
     lines = list(lines)
@@ -858,6 +910,11 @@ def format_summary(summary):
     out = []
     counts = ", ".join(f"{k} {v}" for k, v in (summary.get("status_counts") or {}).items())
     out.append(f"run {summary.get('run_id')}: N = {summary.get('samples')} ({counts or 'no rows'})")
+    for what in ("rocket", "site"):
+        info = summary.get(what) or {}
+        if info.get("path"):
+            default = " (built-in default)" if info.get("default") else ""
+            out.append(f"{what}: {info.get('name')}, {info.get('path')}{default}")
     ap = summary.get("apogee_altitude_m") or {}
     out.append(
         f"apogee AGL: mean {_f(ap.get('mean'))} m, std {_f(ap.get('std'), '{:.1f}')} m, "
@@ -887,6 +944,8 @@ def format_summary(summary):
         out.append(line)
     for note in summary.get("notes") or []:
         out.append(f"note: {note}")
+    for warning in summary.get("warnings") or []:
+        out.append(f"warning: {warning}")
     return "\n".join(out)
 
 
@@ -930,3 +989,111 @@ def sample_points(run_dir, east_col, north_col, max_points, n_valid=None):
         seen += e.size
     east, north = np.concatenate(es), np.concatenate(ns)
     return east[:max_points], north[:max_points]
+
+
+# --------------------------------------------------------------------------------------------
+# Do the parts on disk match the manifest? (`stats`, `report`, `check`; issue 9, item 6)
+
+
+class DamagedRun(_ConfigError):
+    """A run whose part files do not match its manifest: exit 2 in ``stats`` and ``report``."""
+
+
+_HASH_BLOCK = 1 << 20  # bytes per read while hashing a part
+
+
+def file_sha256(path):
+    """SHA-256 (hex) of a file, read in 1 MiB blocks."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(_HASH_BLOCK), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def part_problem(path, rows, sha256=None):
+    """Why a part file does not match its manifest entry, as a few words; None when it does.
+
+    With ``sha256`` (recorded when the part was written) the file's bytes must hash to it; then,
+    or without one (runs written before hashes were recorded), its Parquet footer must read and
+    give ``rows`` rows.
+    """
+    path = Path(path)
+    if not path.is_file():
+        return "missing"
+    if sha256 is not None:
+        digest = file_sha256(path)
+        if digest != sha256:
+            return (f"its bytes changed since it was written (SHA-256 {digest[:12]}..., "
+                    f"the manifest has {sha256[:12]}...)")
+    try:
+        n = pq.ParquetFile(path).metadata.num_rows
+    except Exception as exc:  # noqa: BLE001 - whatever pyarrow raises, the file is unreadable
+        return f"unreadable Parquet ({type(exc).__name__})"
+    if rows is not None and n != rows:
+        return f"{n} rows, the manifest has {rows}"
+    return None
+
+
+def verify_parts(run_dir):
+    """The run's part files against its manifest: a list of (path, problem), empty when all match.
+
+    Checked: every chunk the manifest has done is on disk; every part on disk (done or not, as a
+    killed run may leave one unrecorded) has the manifest's hash and row count; no part on disk is
+    unknown to the manifest. A manifest without chunks (not written by ``dispersion run``) has
+    nothing to check against.
+    """
+    run_dir = Path(run_dir)
+    chunks = load_manifest(run_dir).get("chunks")
+    if not chunks:
+        return []
+    samples = run_dir / "samples"
+    problems, known = [], set()
+    for c in chunks:
+        path = samples / Path(c["file"]).name
+        known.add(path.name)
+        if not path.is_file():
+            if c.get("status") == "done":
+                problems.append((path, f"missing (chunk {c['index']} of {c.get('rows')} rockets "
+                                       f"is done in the manifest)"))
+            continue
+        problem = part_problem(path, c.get("rows"), c.get("sha256"))
+        if problem is not None:
+            problems.append((path, problem))
+    for path in sample_files(run_dir):
+        if path.name not in known:
+            problems.append((path, "not a part of this run (no chunk of the manifest)"))
+    return problems
+
+
+def resume_command(run_dir):
+    """The command that finishes or repairs a run: ``dispersion run --resume ...``."""
+    run_dir = Path(run_dir)
+    return f"dispersion run --resume --run-id {run_dir.name} --out {run_dir.parent}"
+
+
+def damage_remedy(run_dir, problems):
+    """What repairs a damaged run: resume flies missing or changed parts again; a stray part
+    must be moved away by hand."""
+    todo = []
+    if any(not p.startswith("not a part") for _, p in problems):
+        todo.append(f"`{resume_command(run_dir)}` flies the missing or changed parts again")
+    if any(p.startswith("not a part") for _, p in problems):
+        todo.append(f"move the stray part out of {Path(run_dir) / 'samples'}")
+    return " and ".join(todo)
+
+
+def damage_advice(run_dir, problems):
+    """One line for a damaged run: the first problem, how many more, and what to do."""
+    path, problem = problems[0]
+    more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+    return f"{path}: {problem}{more}; {damage_remedy(run_dir, problems)}"
+
+
+def require_intact(run_dir):
+    """Raise DamagedRun (one line naming the file and the remedy) unless the parts match."""
+    problems = verify_parts(run_dir)
+    if problems:
+        raise DamagedRun(damage_advice(run_dir, problems))

@@ -152,12 +152,16 @@ class WindProfile:
         Velocity of the air towards east and north at the nodes. [m/s]
     source : str
         What the profile came from, for reports and error messages.
+    header : str or None
+        A CSV file's comment lines and column header, as written (lines joined by newlines),
+        for the run's record of where the wind came from; None for other profiles.
     """
 
     altitude_agl_m: np.ndarray
     east_mps: np.ndarray
     north_mps: np.ndarray
     source: str = "profile"
+    header: str | None = None
 
     def __post_init__(self):
         z, e, n = (_readonly(np.atleast_1d(a)) for a in
@@ -295,6 +299,7 @@ def load_profile_csv(path):
     Returns
     -------
     WindProfile
+        With ``header``: the comment lines before the first data row and the column header line.
 
     Raises
     ------
@@ -311,6 +316,9 @@ def load_profile_csv(path):
     if not rows:
         raise ConfigError(f"{path}: line 1: empty file; expected a header `altitude_m,speed_mps,from_deg`")
     header_line, header = rows[0][0], next(csv.reader([rows[0][1]]))
+    first_data = rows[1][0] if len(rows) > 1 else math.inf
+    described = "\n".join(line.rstrip() for n, line in enumerate(text.splitlines(), start=1)
+                          if n < first_data and line.strip())
     names = [h.strip().lower() for h in header]
     missing = [c for c in _CSV_COLUMNS if c not in names]
     if missing:
@@ -341,7 +349,7 @@ def load_profile_csv(path):
         raise ConfigError(f"{path}: line {header_line}: header but no data rows; expected at least one row")
     _, z, speed, direction = (np.array(col) for col in zip(*table))
     east, north = components_from(speed, direction)
-    return WindProfile(z, east, north, source=str(path))
+    return WindProfile(z, east, north, source=str(path), header=described)
 
 
 @dataclass(frozen=True, eq=False)
@@ -353,7 +361,7 @@ class Sounding:
     source : str
         File it was read from.
     title : str or None
-        Title line, e.g. ``"17130 Ankara Central Observations at 00Z 15 Sep 2026"``.
+        Title line, e.g. ``"17130 LTAC Ankara Central Observations at 00Z 15 Sep 2026"``.
     station : str or None
         Station number (WMO index) if given.
     station_elevation_m : float or None
@@ -364,6 +372,15 @@ class Sounding:
     wind_height_msl_m, wind_speed_mps, wind_from_deg : ndarray, shape (W,)
         Levels with height, speed and direction: geometric altitude MSL [m], speed [m/s],
         direction the wind blows FROM [deg].
+    station_id : str or None
+        Station identifier (ICAO-style, e.g. ``"LTAC"``), from the station block or the title.
+    station_name : str or None
+        Station name from the title line (``"Ankara Central"``).
+    latitude_deg, longitude_deg : float or None
+        Station position from the station block (north, east positive). [deg]
+    observation_time : str or None
+        Observation time, ISO 8601 UTC (``"2026-09-15T00:00:00Z"``), from the station block's
+        ``Observation time`` (YYMMDD/HHMM) or else the title (``00Z 15 Sep 2026``).
     """
 
     source: str
@@ -376,6 +393,11 @@ class Sounding:
     wind_height_msl_m: np.ndarray
     wind_speed_mps: np.ndarray
     wind_from_deg: np.ndarray
+    station_id: str | None = None
+    station_name: str | None = None
+    latitude_deg: float | None = None
+    longitude_deg: float | None = None
+    observation_time: str | None = None
 
     def wind_profile(self, ground_elevation_m):
         """The sounding's wind as a profile above a ground elevation.
@@ -448,8 +470,9 @@ def load_wyoming(path):
     47 m at 30 km); TEMP deg C -> K; SKNT knots -> m/s (1 kn = 0.514444 m/s), or SPED m/s if the
     table has it instead; DRCT is the from-direction in degrees.
     Rows without height, temperature or pressure are skipped; rows without direction or speed
-    are skipped for the wind only. Only the first table in the file is read; the station
-    information block after it is used for the station number and elevation, nothing else.
+    are skipped for the wind only. Only the first table in the file is read; of the station
+    information block after it, the station identifier, number, latitude, longitude, elevation
+    and observation time are kept (each None when absent or unreadable, never an error).
     """
     path = Path(path)
     try:
@@ -478,7 +501,7 @@ def load_wyoming(path):
     speed_factor = KNOT_MPS if speed_column == "SKNT" else 1.0
     wanted = ["PRES", "HGHT", "TEMP"] + (["DRCT", speed_column] if speed_column and "DRCT" in columns else [])
 
-    title, station, elevation = _wyoming_title_station(lines, header_at)
+    meta = _wyoming_metadata(lines, header_at)
 
     thermo, wind = [], []
     i = units_at + 1
@@ -524,36 +547,89 @@ def load_wyoming(path):
     _, z, p_hpa, t_c = (np.array(col) for col in zip(*thermo))
     wz, ws, wd = (np.array(col) for col in zip(*wind)) if wind else (np.array([]),) * 3
     return Sounding(
-        source=str(path), title=title, station=station, station_elevation_m=elevation,
+        source=str(path), title=meta["title"], station=meta["number"],
+        station_elevation_m=meta["elevation_m"],
         pressure_pa=_readonly(p_hpa * 100.0), height_msl_m=_readonly(z),
         temperature_k=_readonly(t_c + 273.15), wind_height_msl_m=_readonly(wz),
         wind_speed_mps=_readonly(ws), wind_from_deg=_readonly(wd),
+        station_id=meta["id"], station_name=meta["name"], latitude_deg=meta["latitude_deg"],
+        longitude_deg=meta["longitude_deg"], observation_time=meta["time"],
     )
 
 
-def _wyoming_title_station(lines, header_at):
-    """(title, station number, station elevation) from the page; None where absent."""
+# "17130 LTAC Ankara Central Observations at 00Z 15 Sep 2026": number, identifier (optional),
+# name, hour, day, month, year, as weather.uwyo.edu titles its TEXT:LIST pages.
+_TITLE = re.compile(r"^(?P<number>\d{5})\s+(?:(?P<id>[A-Z][A-Z0-9]{2,3})\s+)?(?P<name>.*?)\s*"
+                    r"Observations\s+at\s+(?P<hour>\d{2})Z\s+(?P<day>\d{1,2})\s+"
+                    r"(?P<month>[A-Za-z]{3})\s+(?P<year>\d{4})")
+_MONTHS = ("jan", "feb", "mar", "apr", "may", "jun", "jul", "aug", "sep", "oct", "nov", "dec")
+
+
+def _float_or_none(text):
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        return None
+    return value if math.isfinite(value) else None
+
+
+def _iso_utc(year, month, day, hour, minute=0):
+    """``YYYY-MM-DDTHH:MM:SSZ``, or None for an impossible date."""
+    import datetime as dt
+
+    try:
+        t = dt.datetime(year, month, day, hour, minute, tzinfo=dt.timezone.utc)
+    except ValueError:
+        return None
+    return t.strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _observation_time(value):
+    """Wyoming's ``YYMMDD/HHMM`` as ISO UTC; two-digit years 70-99 are 19xx (the archive
+    starts in 1973), the rest 20xx. None if it does not parse."""
+    m = re.fullmatch(r"(\d{2})(\d{2})(\d{2})/(\d{2})(\d{2})", value.strip())
+    if not m:
+        return None
+    yy, month, day, hour, minute = (int(g) for g in m.groups())
+    return _iso_utc(1900 + yy if yy >= 70 else 2000 + yy, month, day, hour, minute)
+
+
+def _wyoming_metadata(lines, header_at):
+    """Title and station facts of a Wyoming page: keys title, number, id, name, latitude_deg,
+    longitude_deg, elevation_m, time; None where absent or unreadable."""
     title = None
     for line in reversed(lines[:header_at]):
         text = _TAG.sub("", line).strip()
         if text and not _DASHES.match(text) and "Radiosonde Data" not in text:
             title = text
             break
-    station = elevation = None
+    block = {}
     for line in lines[header_at:]:
-        key, _, value = _TAG.sub("", line).partition(":")
-        key, value = key.strip().lower(), value.strip()
-        if key == "station number" and station is None:
-            station = value
-        elif key == "station elevation" and elevation is None:
-            try:
-                elevation = float(value)
-            except ValueError:
-                pass
-    if station is None and title:
+        key, sep, value = _TAG.sub("", line).partition(":")
+        if sep:
+            block.setdefault(key.strip().lower(), value.strip())
+    meta = {"title": title, "number": block.get("station number") or None,
+            "id": block.get("station identifier") or None, "name": None,
+            "latitude_deg": _float_or_none(block.get("station latitude")),
+            "longitude_deg": _float_or_none(block.get("station longitude")),
+            "elevation_m": _float_or_none(block.get("station elevation")),
+            "time": _observation_time(block["observation time"])
+            if block.get("observation time") else None}
+    m = _TITLE.match(title or "")
+    if m:
+        meta["number"] = meta["number"] or m["number"]
+        name = m["name"].strip()
+        ident = meta["id"] or m["id"]
+        if m["id"] and m["id"] != ident:  # the title's "id" was the first word of the name
+            name = f"{m['id']} {name}".strip()
+        meta["id"], meta["name"] = ident, name or None
+        if meta["time"] is None and m["month"].lower() in _MONTHS:
+            meta["time"] = _iso_utc(int(m["year"]), _MONTHS.index(m["month"].lower()) + 1,
+                                    int(m["day"]), int(m["hour"]))
+    elif title:
         m = re.match(r"(\d{5})\b", title)
-        station = m.group(1) if m else None
-    return title, station, elevation
+        meta["number"] = meta["number"] or (m.group(1) if m else None)
+    return meta
 
 
 def draw_turbulence(rng, n_rockets, altitude_grid_m, std_mps, correlation_length_m):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from dispersion.errors import ConfigError
-from dispersion.motor import Motor, load_motor
+from dispersion.motor import Motor, load_motor, motor_names
 
 MOTORS = Path(__file__).resolve().parent / "data" / "motors"
 
@@ -358,7 +358,10 @@ B200 75 500 0-6 2.0 3.5 YY
 
 def test_multi_motor_file_selection(tmp_path):
     p = write(tmp_path, "two.eng", TWO_MOTORS)
-    a = load_motor(p)
+    assert motor_names(p) == ("A100", "B200")
+    # no silent default: without a name, a file of several motors is an error listing them
+    raises_config_error(p, "holds 2 motors", r"\('A100', 'B200'\)", "`name`", r"\[motor\]")
+    a = load_motor(p, name="A100")
     assert a.name == "A100" and a.propellant_mass_kg == 1.0
     assert a.time_s.tolist() == [0.0, 0.1, 1.0, 1.1]  # implicit (0, 0) start
     b = load_motor(p, name="B200")
@@ -471,7 +474,9 @@ RSE = """<engine-database>
 
 def test_rse_selection_and_implicit_start(tmp_path):
     p = write(tmp_path, "x.rse", RSE.format(code="E1", f="20"))
-    assert load_motor(p).name == "E1"
+    assert motor_names(p) == ("E1", "E2")
+    raises_config_error(p, "holds 2 motors", r"\('E1', 'E2'\)", "`name`")
+    assert load_motor(p, name="E1").name == "E1"
     e2 = load_motor(p, name="E2")
     assert e2.time_s.tolist() == [0.0, 0.2, 0.4] and e2.diameter_m == pytest.approx(0.029)
     assert e2.propellant_mass_kg == pytest.approx(0.030)
@@ -493,7 +498,7 @@ def test_rse_selection_and_implicit_start(tmp_path):
     ],
 )
 def test_malformed_rse(tmp_path, text, fragments):
-    raises_config_error(write(tmp_path, "bad.rse", text), *fragments)
+    raises_config_error(write(tmp_path, "bad.rse", text), *fragments, name="E1")
 
 
 @pytest.mark.parametrize(

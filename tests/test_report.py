@@ -1,6 +1,8 @@
 """The HTML range safety report (dispersion.report)."""
 
 import base64
+import copy as _copy
+import html as _html
 import json
 import os
 import re
@@ -15,6 +17,7 @@ import numpy as np
 import pytest
 
 from conftest_post import make_run
+from dispersion import motor as _motor
 from dispersion import report, stats
 
 IMG = re.compile(r'<img src="data:image/png;base64,([A-Za-z0-9+/=]+)" alt="[^"]*" id="fig-([a-z_]+)">')
@@ -267,3 +270,251 @@ def test_report_shows_the_static_margin_of_the_attitude_model(tmp_path):
     text = (run / "report.html").read_text()
     assert f"Static margin</td><td>{margin:.2f} calibers at rail exit" in text
     assert f"Nominal static margin at rail exit: {margin:.2f} calibers" in text
+
+
+# --------------------------------------------------- the inputs flown (SPEC 3.5; issue 9, 1 and 4)
+#
+# On a real run of the embedded default (thesis rocket at Aksaray). Tests marked "needs: ..." read
+# keys that runner / stats write (manifest["wind"], manifest["inputs"], summary boundary_margin_m);
+# the others inject those keys themselves, so they test the report alone.
+
+HOSTILE = "<img src=x onerror=alert(1)>&"
+
+
+@pytest.fixture(scope="module")
+def real_run(tmp_path_factory):
+    from dispersion import cli
+
+    out = tmp_path_factory.mktemp("real")
+    assert cli.main(["run", "-n", "30", "--seed", "3", "--out", str(out), "--run-id", "r"]) == 0
+    run = out / "r"
+    return run, json.loads((run / "manifest.json").read_text()), (run / "report.html").read_text()
+
+
+def _row(text, first_cell):
+    """The HTML of the table row whose first cell is exactly first_cell (escaped)."""
+    m = re.search(r"<tr><td class='l'>" + re.escape(first_cell) + r"</td>.*?</tr>", text)
+    assert m, f"no table row for {first_cell!r}"
+    return m.group(0)
+
+
+def _cells(row):
+    return [_html.unescape(re.sub(r"<[^>]+>", "", c)) for c in re.findall(r"<td[^>]*>(.*?)</td>", row)]
+
+
+def test_report_shows_motor_rail_parachutes(real_run):
+    run, manifest, text = real_run
+    rcfg, site = manifest["rocket"]["config"], manifest["site"]["config"]
+    m = _motor.load_motor(rcfg["motor"]["file"])
+    assert m.name == "M1845"
+    assert f"<b>{m.name}</b> from <span class='mono'>AeroTech_M1845NT.eng</span>" in text
+    assert f"total impulse {m.total_impulse_ns:,.0f} N s (class M), burn time {m.burn_time_s:.2f} s" in text
+    assert f"propellant {m.propellant_mass_kg:.3f} kg (from the motor file)" in text
+    launch = site["launch"]
+    assert f"Rail length</td><td>{launch['rail_length_m']:g} m</td>" in text
+    assert f"Rail elevation</td><td>{launch['elevation_deg']:g} deg from horizontal" in text
+    assert f"Rail azimuth</td><td>{launch['azimuth_deg']:g} deg clockwise from true north" in text
+    drogue, main = _cells(_row(text, "drogue")), _cells(_row(text, "main"))
+    assert drogue == ["drogue", f"{rcfg['drogue']['cds_m2']:g}", "at apogee",
+                      f"{rcfg['drogue']['delay_s']:g}", "instant"]
+    assert main == ["main", f"{rcfg['main']['cds_m2']:g}",
+                    f"descending through {rcfg['main']['deploy_altitude_m']:g} m above the pad",
+                    f"{rcfg['main']['delay_s']:g}", f"{rcfg['main']['inflation_time_s']:g}"]
+    assert (drogue[1], main[1]) == ("0.7", "6.5")
+
+
+def test_report_shows_each_uncertainty_with_its_size(real_run):
+    _, manifest, text = real_run
+    entries = manifest["rocket"]["config"]["uncertainty"] + manifest["site"]["config"]["uncertainty"]
+    assert len(entries) == len(manifest["uncertainty"]) == 12
+    for u in entries:
+        cells = _cells(_row(text, u["name"]))
+        assert cells[2] == u["dist"], cells
+        if u["dist"] == "normal":
+            assert cells[4].startswith(f"sigma {u['std']:g}"), cells
+        else:
+            assert cells[4].startswith(f"{u['low']:g} .. {u['high']:g}"), cells
+    # units and the relative size of a scale factor
+    assert _cells(_row(text, "thrust_scale"))[3:5] == ["1 (nominal)", "sigma 0.03 (1-sigma 3 %)"]
+    assert _cells(_row(text, "dry_mass_kg"))[3:5] == ["24.4 kg (nominal)", "sigma 0.3 kg"]
+    assert _cells(_row(text, "drogue_delay_s"))[4] == "0.5 .. 2 s"
+    assert _cells(_row(text, "rail_elevation_deg"))[3:6] == ["85 deg (nominal)", "sigma 1 deg", "truncated above 90 deg"]
+    assert _cells(_row(text, "cd_scale"))[5] == "truncated to 0.7 .. 1.3"
+
+
+def test_report_lists_the_boundary_vertices(real_run):
+    _, manifest, text = real_run
+    site = manifest["site"]["config"]
+    east, north = stats.boundary_enu(site)
+    for i, (lat, lon) in enumerate(site["boundary_deg"]):
+        assert (f"<tr><td>{i + 1}</td><td>{lat:.6f}</td><td>{lon:.6f}</td>"
+                f"<td>{east[i]:,.0f}</td><td>{north[i]:,.0f}</td></tr>") in text
+    assert "4 vertices, WGS84" in text
+
+
+def test_report_states_what_wall_time_and_the_limits_mean(real_run):
+    _, manifest, text = real_run
+    assert f"Wall time</td><td>{manifest['wall_time_s']:.1f} s flying the chunks" in text
+    assert "excludes loading the inputs, the nominal flight" in text
+    # stats.verdict counts a rocket without an ok landing as outside; the text must say so
+    assert "left out of every\nstatistic" not in text and "left out of every statistic" not in text
+    assert "every rocket flown without such a landing is counted as landing outside the range" in text
+
+
+def _inject(run, manifest, summary, name=HOSTILE):
+    """Give an old-format real run the agreed new keys, as runner and stats will write them."""
+    m = _copy.deepcopy(manifest)
+    z = [-28.0, 18.0, 74.0, 552.0, 920.0, 1259.0, 2130.0, 3324.0, 4686.0, 5600.0]
+    m["wind"] = {
+        "description": f"sounding {name}", "source": "file", "kind": "sounding",
+        "path": f"/x/{name}.txt", "sha256": "ab" * 32,
+        "station": {"id": "LTAC", "number": "17130", "name": name, "latitude_deg": 39.95,
+                    "longitude_deg": 32.88, "elevation_m": 891.0, "time": "2026-09-15T00:00Z"},
+        "header": f"altitude_m,speed_mps,from_deg {name}", "top_agl_m": 5600.0, "bottom_agl_m": -28.0,
+        "profile": {"height_agl_m": z, "speed_mps": [3.1, 3.6, 4.1, 6.2, 7.2, 7.7, 9.8, 12.9, 17.0, 19.5],
+                    "from_deg": [340, 335, 330, 315, 310, 305, 295, 285, 275, 270],
+                    "temperature_k": [290.5, 292.3, 292.1, 287.8, 284.3, 281.3, 274.5, 266.0, 255.8, 249.1],
+                    "pressure_pa": None},
+        "warnings": [f"station 17130 is 185 km from the site {name}"],
+    }
+    m["warnings"] = [f"station 17130 is 185 km from the site {name}", "manifest only"]
+    m["inputs"] = [{"role": name, "path": f"/x/{name}", "copy": f"inputs/{name}", "sha256": "cd" * 32}]
+    (run / "manifest.json").write_text(json.dumps(m))
+    s = _copy.deepcopy(summary)
+    s["warnings"] = ["manifest only", "summary only"]
+    s["landing"]["main"]["boundary_margin_m"] = {"ellipse_99": 1234.4, "three_sigma": -20.2}
+    s["landing"]["drogue"]["boundary_margin_m"] = {"ellipse_99": None, "three_sigma": 5000.0}
+    s["landing"]["ballistic"].pop("boundary_margin_m", None)  # as in a run before the key existed
+    return m, s
+
+
+def test_report_shows_injected_wind_margins_warnings(real_run, tmp_path):
+    src, manifest, _ = real_run
+    run = tmp_path / "r"
+    shutil.copytree(src, run)
+    m, s = _inject(run, manifest, stats.read_summary(src), name="Ankara Central")
+    text = report.write_report(run, s, exports=False).read_text()
+    # the wind: source, station, table rows taken from the profile, and the plot
+    assert "--wind file (replaces the site's wind for this run): <span class='mono'>Ankara Central.txt</span>, sha256 abababababab (sounding)" in text
+    assert "17130 LTAC Ankara Central: 39.9500 N, 32.8800 E, elevation 891 m" in text
+    assert "2026-09-15T00:00Z" in text
+    prof = m["wind"]["profile"]
+    apo = s["apogee_altitude_m"]["max"]
+    assert 3324 < apo * 1.15 < 4686  # so the table goes to the first level above 1.15 x apogee
+    for i in range(9):
+        z = prof["height_agl_m"][i]
+        row = re.search(r"<tr><td>" + re.escape(f"{z:,.0f}") + r"[^<]*</td>.*?</tr>", text)
+        assert row, z
+        assert _cells(row.group(0))[1:] == [f"{prof['speed_mps'][i]:.1f}", f"{prof['from_deg'][i]:.0f}",
+                                           f"{prof['temperature_k'][i]:.1f}"]
+    assert "<tr><td>5,600" not in text  # thinned: not beyond the first level above the plot's top
+    assert "-28 (below the pad)" in text and "4,686 (above the highest apogee)" in text
+    found = dict((name, b64) for b64, name in IMG.findall(text))
+    assert "wind_profile" in found
+    assert (run / "figures" / "wind_profile.png").read_bytes() == base64.b64decode(found["wind_profile"])
+    # margins in the scenario sections, negative flagged
+    assert "<td>1,234</td><td class='cross'>-20 CROSSES THE BOUNDARY</td>" in text
+    assert "<td>n/a</td><td>5,000</td>" in text
+    assert text.count("smallest distance to the range boundary") == 2
+    assert "Distance from the ellipses to the range boundary: not recorded" in text  # ballistic
+    # warnings near the top, deduplicated, from the manifest, the summary and the wind record
+    box = re.search(r"<div class='inputwarn'><b>Input warnings.*?</div>", text).group(0)
+    items = re.findall(r"<li>(.*?)</li>", box)
+    assert items == ["station 17130 is 185 km from the site Ankara Central", "manifest only", "summary only"]
+    assert text.index("class='inputwarn'") < text.index("<h2>Run</h2>")
+    assert text.index('class="verdict') < text.index("class='inputwarn'")
+
+
+def test_new_sections_escape_user_strings(real_run, tmp_path):
+    src, manifest, _ = real_run
+    run = tmp_path / "r"
+    shutil.copytree(src, run)
+    _, s = _inject(run, manifest, stats.read_summary(src))
+    text = report.write_report(run, s, exports=False).read_text()
+    assert "<img src=x" not in text
+    esc = _html.escape(HOSTILE, quote=True)
+    # station name, header, wind file name, description, warnings, input file role/path/copy
+    assert text.count(esc) >= 8, text.count(esc)
+    assert "<script" not in text.lower() and not re.search(r"https?://", text)
+
+
+def test_old_manifest_renders_with_not_recorded_lines(real_run, tmp_path):
+    """A run written before these keys existed: every new section says what is missing."""
+    src, manifest, _ = real_run
+    run = tmp_path / "old"
+    shutil.copytree(src, run)
+    m = _copy.deepcopy(manifest)
+    for key in ("wind", "inputs", "warnings"):
+        m.pop(key, None)
+    for key in ("default",):
+        m["rocket"].pop(key, None)
+        m["site"].pop(key, None)
+    (run / "manifest.json").write_text(json.dumps(m))
+    s = stats.read_summary(src)
+    s.pop("warnings", None)
+    for blk in s["landing"].values():
+        blk.pop("boundary_margin_m", None)
+    text = report.write_report(run, s, exports=False).read_text()
+    assert "The wind profile flown is not recorded for this run" in text
+    assert "Copies of the input files: not recorded for this run" in text
+    assert "Input warnings: not recorded for this run" in text
+    assert text.count("Distance from the ellipses to the range boundary: not recorded") == 3
+    assert "fig-wind_profile" not in text
+    # the inputs kept in the resolved configs still show
+    assert "<b>M1845</b>" in text and "Rail length</td><td>6 m</td>" in text
+
+
+def test_synthetic_minimal_manifest_renders(tmp_path):
+    """The oldest manifests (no resolved configs at all) still render."""
+    run = make_run(tmp_path, n=100)
+    text = report.write_report(run, exports=False).read_text()
+    for needle in ("Rocket inputs: not recorded", "Launch rail: not recorded", "Parachutes: not recorded",
+                   "their sizes are not recorded", "The wind profile flown is not recorded"):
+        assert needle in text, needle
+    assert "38.460000" in text  # the boundary is in the site config of every manifest
+
+
+# needs: runner's manifest["wind"] (helper "wind") and manifest["inputs"] (helper "operations"),
+# stats' boundary_margin_m (helper "boundary"). Fails until those land, by design.
+
+def test_real_run_with_a_wind_file_shows_what_was_flown(tmp_path):
+    from dispersion import cli
+
+    wind_csv = Path(__file__).parent / "data" / "wind" / "hisar-september.csv"
+    assert cli.main(["run", "-n", "10", "--seed", "2", "--out", str(tmp_path), "--run-id", "w",
+                     "--wind", str(wind_csv)]) == 0
+    run = tmp_path / "w"
+    manifest = json.loads((run / "manifest.json").read_text())
+    summary = json.loads((run / "summary.json").read_text())
+    text = (run / "report.html").read_text()
+    assert "wind" in manifest, "manifest['wind'] missing: helper 'wind' has not landed"
+    assert "inputs" in manifest, "manifest['inputs'] missing: helper 'operations' has not landed"
+    w = manifest["wind"]
+    assert w["source"] == "file" and w["kind"] == "profile"
+    assert "hisar-september.csv" in text and f"sha256 {w['sha256'][:12]}" in text
+    if w.get("header"):
+        assert _html.escape(w["header"], quote=True).replace("\n", "<br>") in text
+    prof = w["profile"]
+    first = [i for i, z in enumerate(prof["height_agl_m"]) if z >= 0][0]
+    z = prof["height_agl_m"][first]
+    row = re.search(r"<tr><td>" + re.escape(f"{z:,.0f}") + r"</td>.*?</tr>", text).group(0)
+    assert _cells(row)[1:3] == [f"{prof['speed_mps'][first]:.1f}", f"{prof['from_deg'][first] % 360:.0f}"]
+    assert "fig-wind_profile" in text and (run / "figures" / "wind_profile.png").is_file()
+    assert "read from the run&#x27;s copy" in text  # the motor facts come from inputs/
+    for s in summary["scenarios"]:
+        mg = summary["landing"][s]["boundary_margin_m"]
+        assert mg is not None, s
+        for key in ("ellipse_99", "three_sigma"):
+            v = mg[key]
+            assert f"<td>{v:,.0f}</td>" in text or f"<td class='cross'>{v:,.0f} CROSSES" in text, (s, key, v)
+
+
+def test_failed_rockets_are_said_to_count_as_outside(tmp_path):
+    """stats.verdict counts a rocket without an ok landing as outside; the warnings say so."""
+    status = np.array(["ok"] * 200, dtype=object)
+    status[:4] = "nonfinite"
+    run = make_run(tmp_path, n=200, status=status)
+    text = report.write_report(run, exports=False).read_text()
+    assert ("4 rockets without an ok ascent are left out of the statistics but counted as landing "
+            "outside the range in the go / no-go verdict") in text
+    assert "counting the 4 rockets without a landing as outside" in text  # the verdict's own line

@@ -347,7 +347,8 @@ def test_status_counts_and_mixed_failures(tmp_path):
     s = stats.summarize(run)
     assert s["status_counts"] == {"ok": 90, "max_time": 6, "nonfinite": 4}
     assert s["landing"]["main"]["n"] == 90
-    assert any("excluded" in note for note in s["notes"])
+    assert any("left out of the statistics and counted as landing outside" in note
+               for note in s["notes"])
     code, lines = stats.check(run)
     assert any(line.startswith("warning") for line in lines)
 

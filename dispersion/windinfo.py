@@ -1,0 +1,313 @@
+"""The wind a run flies, for the record: where it came from, the profile as flown, and whether
+the wind data can describe this flight (SPEC 3.3, 3.4, 3.5; issue 9 items 1 and 2).
+
+:func:`describe` returns the manifest's ``wind`` block::
+
+    {"description": str, "source": "site" | "file",
+     "kind": "constant" | "power_law" | "profile" | "sounding",
+     "path": str | None, "sha256": str | None,
+     "station": {"id", "number", "name", "latitude_deg", "longitude_deg", "elevation_m",
+                 "time"} | None,
+     "header": str | None, "top_agl_m": float | None, "bottom_agl_m": float | None,
+     "profile": {"height_agl_m", "speed_mps", "from_deg", "temperature_k" | None,
+                 "pressure_pa" | None},
+     "warnings": [str, ...]}
+
+The profile is read from the environment's own table (:class:`dispersion.flight.Environment`,
+the 1 m grid the engine interpolates linearly), so it is the nominal wind the rockets flew: no
+per-rocket speed scale or direction offset, no turbulence.
+
+What the engine assumes outside the wind data (:meth:`dispersion.wind.WindProfile.east_north`):
+the wind is held at the top level's value above the top and at the bottom level's value below
+the bottom (``numpy.interp``); a sounding's air follows the 1976 standard atmosphere shifted to
+pass through its top level above it (:meth:`dispersion.atmosphere.Atmosphere.from_sounding`).
+The warnings say so in words, naming the file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from dispersion import wind as wind_mod
+
+__all__ = [
+    "MAX_STATION_DISTANCE_KM",
+    "EARTH_MEAN_RADIUS_KM",
+    "description",
+    "great_circle_km",
+    "describe",
+    "coverage_warning",
+    "print_warnings",
+    "warn",
+]
+
+#: A sounding's station further than this from the pad draws a warning [km]. Horizontal wind
+#: structure at the scales a rocket's drift feels (sea and lake breezes, mountain-valley and
+#: slope flows, fronts, convective outflows) is meso-beta scale, 20-200 km (Orlanski, "A
+#: rational subdivision of scales for atmospheric processes", Bull. Amer. Meteor. Soc. 56,
+#: 1975, pp. 527-530): a station 100 km away, mid-way through that range, may well sit in a
+#: different local flow from the pad's. A judgement threshold, not a published limit; a nearer
+#: station can still differ over complex terrain.
+MAX_STATION_DISTANCE_KM = 100.0
+
+#: Mean Earth radius R1 = (2a + b) / 3 of GRS 80 (Moritz, "Geodetic Reference System 1980",
+#: Bull. Geodesique 54, 1980) [km]. The sphere's great-circle distance is within 0.5 % of the
+#: ellipsoid's, plenty for a warning.
+EARTH_MEAN_RADIUS_KM = 6371.0088
+
+#: The profile table reaches this multiple of the apogee [-] ...
+APOGEE_MARGIN = 1.25
+#: ... or the top of the wind data when that is at most this much higher again [-]
+TOP_STRETCH = 2.0
+#: at most this many height steps, at a 1-2-2.5-5 step [m]
+MAX_STEPS = 60
+_STEPS_M = (1.0, 2.0, 2.5, 5.0)
+#: without a known apogee: heights up to the data's top, or this for analytic winds [m]
+DEFAULT_TOP_M = 3000.0
+MAX_TOP_M = 30000.0
+
+
+def description(site, wind_file=None) -> str:
+    """One line saying what wind a site (or a ``--wind`` file) gives, turbulence included."""
+    w = site.wind
+    if wind_file is not None:
+        text = f"from file {Path(wind_file).name}"
+    elif w.model == "constant":
+        text = f"constant {w.speed_mps:g} m/s from {w.from_deg:g} deg"
+    elif w.model == "power_law":
+        text = (f"power law {w.speed_mps:g} m/s at {w.reference_height_m:g} m from "
+                f"{w.from_deg:g} deg, exponent {w.exponent:g}")
+    elif w.model == "profile":
+        text = f"profile {w.profile.name}"
+    else:
+        text = f"sounding {site.atmosphere.sounding.name}"
+    if w.turbulence is not None:
+        text += (f"; turbulence {w.turbulence.std_mps:g} m/s, correlation "
+                 f"{w.turbulence.correlation_length_m:g} m")
+    return text
+
+
+def great_circle_km(lat1_deg, lon1_deg, lat2_deg, lon2_deg):
+    """Great-circle distance on the mean-radius sphere, by the haversine formula.
+
+    Parameters
+    ----------
+    lat1_deg, lon1_deg, lat2_deg, lon2_deg : array_like, shape (N,) or scalar
+        Latitudes (north positive) and longitudes (east positive). [deg]
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Distance. [km]
+
+    Notes
+    -----
+    d = 2 R asin sqrt(sin^2(dphi/2) + cos phi1 cos phi2 sin^2(dlambda/2)) (Sinnott, "Virtues of
+    the haversine", Sky and Telescope 68, 1984, p. 159), R = :data:`EARTH_MEAN_RADIUS_KM`.
+    """
+    p1, p2 = np.radians(lat1_deg), np.radians(lat2_deg)
+    dp, dl = p2 - p1, np.radians(np.asarray(lon2_deg, float) - np.asarray(lon1_deg, float))
+    a = np.sin(dp / 2) ** 2 + np.cos(p1) * np.cos(p2) * np.sin(dl / 2) ** 2
+    return (2.0 * EARTH_MEAN_RADIUS_KM * np.arcsin(np.sqrt(np.clip(a, 0.0, 1.0))))[()]
+
+
+def _latlon(lat, lon):
+    return f"{abs(lat):.2f} {'N' if lat >= 0 else 'S'}, {abs(lon):.2f} {'E' if lon >= 0 else 'W'}"
+
+
+def _finite(x):
+    return x is not None and math.isfinite(float(x))
+
+
+def _sample_heights(apogee_agl_m, top_agl_m) -> np.ndarray:
+    """Uniform heights from the pad: to 1.25 x apogee, stretched to the data's top when that is
+    near; at most :data:`MAX_STEPS` steps of a round size."""
+    if _finite(apogee_agl_m) and apogee_agl_m > 0:
+        want = APOGEE_MARGIN * float(apogee_agl_m)
+        if top_agl_m is not None and want < top_agl_m <= TOP_STRETCH * want:
+            want = float(top_agl_m)
+    elif top_agl_m is not None and top_agl_m > 0:
+        want = float(top_agl_m)
+    else:
+        want = DEFAULT_TOP_M
+    want = min(max(want, 10.0), MAX_TOP_M)
+    decade = 10.0 ** math.floor(math.log10(want / MAX_STEPS))
+    step = next(m * decade * k for k in (1, 10) for m in _STEPS_M
+                if want / (m * decade * k) <= MAX_STEPS)
+    return np.arange(int(math.ceil(want / step - 1e-9)) + 1) * step
+
+
+def _profile(env, heights):
+    """The nominal wind (and, for a sounding's air, T and p) at heights AGL, from the
+    environment's table as the engine interpolates it."""
+    grid = env.grid()
+    east = np.interp(heights, grid, env.table[4])
+    north = np.interp(heights, grid, env.table[5])
+    speed, from_deg = wind_mod.speed_from(east, north)
+    temperature = pressure = None
+    if env.atmosphere.level_altitude_m.size:  # measured air: worth showing with the wind
+        t, p, _ = env.atmosphere.state(env.elevation_m + heights)
+        temperature, pressure = np.atleast_1d(t).tolist(), np.atleast_1d(p).tolist()
+    return {"height_agl_m": heights.tolist(), "speed_mps": np.atleast_1d(speed).tolist(),
+            "from_deg": np.atleast_1d(from_deg).tolist(),
+            "temperature_k": temperature, "pressure_pa": pressure}
+
+
+def _station(sounding) -> dict:
+    return {"id": sounding.station_id, "number": sounding.station,
+            "name": sounding.station_name, "latitude_deg": sounding.latitude_deg,
+            "longitude_deg": sounding.longitude_deg, "elevation_m": sounding.station_elevation_m,
+            "time": sounding.observation_time}
+
+
+def _what(block) -> str:
+    return "sounding" if block["kind"] == "sounding" else "wind profile"
+
+
+def coverage_warning(wind_block: dict, apogee_agl_m) -> str | None:
+    """A warning when the wind data do not reach the apogee, or lie wholly below the pad.
+
+    Parameters
+    ----------
+    wind_block : dict
+        The manifest's ``wind`` block (:func:`describe`).
+    apogee_agl_m : float or None
+        The highest apogee to check against, above the pad (after a run: the largest apogee
+        flown). [m]
+
+    Returns
+    -------
+    str or None
+        One line naming the file, the data's top, and what the engine assumes above it (the
+        top level's wind held; for a sounding also the shifted standard atmosphere); None for
+        analytic winds and for data that reach the apogee.
+    """
+    top = wind_block.get("top_agl_m")
+    if top is None:
+        return None
+    name, what = wind_block.get("path") or wind_block.get("description"), _what(wind_block)
+    held = ""
+    prof = wind_block.get("profile") or {}
+    above = [i for i, h in enumerate(prof.get("height_agl_m") or []) if h >= top]
+    if above:
+        i = above[0]
+        held = f", {prof['speed_mps'][i]:.1f} m/s from {prof['from_deg'][i]:.0f} deg"
+    air = ("; the air above its highest temperature level follows the 1976 standard atmosphere "
+           "shifted to match that level" if wind_block.get("kind") == "sounding" else "")
+    if top < 0.0:
+        return (f"{name}: the {what}'s wind data lie wholly below the pad (its highest wind "
+                f"level is {-top:.0f} m below it): the whole flight is flown in that level's "
+                f"wind{held}, held constant{air}")
+    if not _finite(apogee_agl_m) or top >= float(apogee_agl_m):
+        return None
+    return (f"{name}: the {what} reaches {top:.0f} m above the pad, below the apogee of "
+            f"{float(apogee_agl_m):.0f} m: above {top:.0f} m the wind is held at its top "
+            f"level's value{held}{air}")
+
+
+def _unpack(inputs, env, wind_file):
+    if isinstance(inputs, tuple):
+        return inputs
+    if hasattr(inputs, "env"):
+        return inputs.site, inputs.env, inputs.wind_file
+    return inputs, env, wind_file
+
+
+def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None) -> dict:
+    """The manifest's ``wind`` block: source, station or header, the profile flown, warnings.
+
+    Parameters
+    ----------
+    inputs : dispersion.runner.Inputs, or tuple (site, env, wind_file), or SiteConfig
+        What the run flies; with a SiteConfig, give ``env`` (and ``wind_file``) too.
+    apogee_agl_m : float or None
+        The nominal apogee above the pad: the profile table reaches 1.25 times it, and the
+        coverage warning checks it (None: no check). [m]
+
+    Returns
+    -------
+    dict
+        See the module docstring. ``top_agl_m`` / ``bottom_agl_m`` are the highest and lowest
+        wind levels above the pad [m] (a sounding's bottom is usually below it: the station
+        is lower than the pad); None for constant and power-law winds.
+
+    Notes
+    -----
+    Warnings: a sounding station more than :data:`MAX_STATION_DISTANCE_KM` from the pad (with
+    the great-circle distance); wind data whose lowest level is above the pad (held below it),
+    or that stop below the apogee or below the pad (:func:`coverage_warning`); a CSV profile
+    whose first height equals the site's elevation (its heights are AGL; MSL given?). Missing
+    station facts give no warning and no error. A sounding file is read again here for its
+    station facts (the environment keeps only its levels).
+    """
+    site, env, wind_file = _unpack(inputs, env, wind_file)
+    w = site.wind
+    if wind_file is not None:
+        source, path = "file", Path(wind_file)
+        kind = "profile" if path.suffix.lower() == ".csv" else "sounding"
+    else:
+        source, kind = "site", w.model
+        path = {"profile": w.profile, "sounding": site.atmosphere.sounding}.get(kind)
+    sha = hashlib.sha256(path.read_bytes()).hexdigest() if path is not None else None
+    station = header = top = bottom = None
+    if kind in ("profile", "sounding"):
+        nodes = env.wind.altitude_agl_m
+        top, bottom = float(nodes[-1]), float(nodes[0])
+    if kind == "profile":
+        header = env.wind.header
+    elif kind == "sounding":
+        station = _station(wind_mod.load_wyoming(path))
+    block = {"description": description(site, wind_file), "source": source, "kind": kind,
+             "path": str(path) if path is not None else None, "sha256": sha,
+             "station": station, "header": header, "top_agl_m": top, "bottom_agl_m": bottom,
+             "profile": _profile(env, _sample_heights(apogee_agl_m, top)), "warnings": []}
+
+    warnings = block["warnings"]
+    lat, lon = (station or {}).get("latitude_deg"), (station or {}).get("longitude_deg")
+    if _finite(lat) and _finite(lon):
+        d = float(great_circle_km(site.latitude_deg, site.longitude_deg, lat, lon))
+        if d > MAX_STATION_DISTANCE_KM:
+            who = " ".join(str(x) for x in (station["number"], station["id"], station["name"])
+                           if x) or "station"
+            warnings.append(
+                f"{path}: the sounding's station {who} ({_latlon(lat, lon)}) is {d:,.0f} km "
+                f"from the site {site.name} ({_latlon(site.latitude_deg, site.longitude_deg)}), "
+                f"more than {MAX_STATION_DISTANCE_KM:g} km: its wind may not be the pad's; "
+                f"is this the right sounding?")
+    msl_heights = (kind == "profile" and site.elevation_m != 0.0
+                   and abs(bottom - site.elevation_m) <= 0.5)
+    if msl_heights:
+        warnings.append(
+            f"{path}: the first height, {bottom:g} m, equals the site's elevation "
+            f"({site.elevation_m:g} m): heights in a wind profile are above the pad (AGL), so "
+            f"this wind is flown {site.elevation_m:g} m higher than written; did you give MSL "
+            f"heights? Subtract the elevation")
+    elif bottom is not None and bottom > 0.0:
+        speed, from_deg = env.wind.speed_direction(bottom)
+        warnings.append(
+            f"{path}: the {_what(block)}'s lowest wind level is {bottom:.0f} m above the pad: "
+            f"below it the wind is held at that level's value, {float(speed):.1f} m/s from "
+            f"{float(from_deg):.0f} deg")
+    top_warning = coverage_warning(block, apogee_agl_m)
+    if top_warning is not None:
+        warnings.append(top_warning)
+    return block
+
+
+def print_warnings(warnings, file=None) -> None:
+    """Each warning on its own line, ``dispersion: warning: ...``, to stderr."""
+    for text in warnings:
+        print(f"dispersion: warning: {text}", file=file or sys.stderr)
+
+
+def warn(inputs, apogee_agl_m, file=None) -> list[str]:
+    """For ``fly``: the wind warnings of these inputs at this apogee [m AGL], printed to
+    stderr (as ``run`` prints them) and returned."""
+    warnings = describe(inputs, apogee_agl_m)["warnings"]
+    print_warnings(warnings, file)
+    return warnings
