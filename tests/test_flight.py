@@ -477,6 +477,49 @@ def test_halving_every_step_moves_apogee_and_landings_little(rocket, site):
         assert d < 1.0, (s, d)
 
 
+@pytest.mark.parametrize("rocket, site", [("thesis-rocket.toml", "aksaray.toml"),
+                                          ("calisto.toml", "spaceport-america.toml")])
+@pytest.mark.parametrize("turbulent", [False, True])
+def test_the_fast_engine_lands_where_the_fine_step_reference_does(rocket, site, turbulent):
+    """Issue 10: the default engine (settled canopy descents integrated in height, see
+    flight/terminal.py) against the time-stepping engine at a quarter of every step, to the
+    ground: landings within 1 m under parachutes and 5 m ballistic, apogee within 0.05 %, on
+    three perturbed rockets, with the sites' turbulence (1 m/s, 400 m for Calisto's, which has
+    none) and without. Observed over 16 rockets: at most 0.45 m (thesis drogue, mostly the
+    ascent's and the drogue transient's own step error, as the time-stepping engine at its
+    default step misses by 0.31 m), 0.10 m ballistic, 6e-6 on the apogee; landing times within
+    0.007 s and landing speeds within 0.15 m/s (the default time-stepping engine: 0.2 m/s)."""
+    vehicle, env = example(rocket, site)
+    turbulence = None
+    if turbulent:
+        if env.turbulence_std_mps <= 0:
+            env = dataclasses.replace(env, turbulence_std_mps=1.0, turbulence_length_m=400.0)
+        env = dataclasses.replace(env, turbulence_top_m=6000.0)
+        k = env.turbulence_grid().size
+        turbulence = wind_mod.draw_turbulence(np.random.default_rng(3), 3, env.turbulence_grid(),
+                                              env.turbulence_std_mps, env.turbulence_length_m)
+        assert turbulence[0].shape == (3, k)
+    params = {k: v[:3] for k, v in _perturbed(7).items() if k not in ("dry_mass_kg",)}
+    reference = dataclasses.replace(flight.DEFAULT_SCHEDULE, terminal=False).scaled(0.25)
+    fast = fly(vehicle, env, params, turbulence=turbulence)
+    fine = fly(vehicle, env, params, turbulence=turbulence, schedule=reference)
+    assert fast.cells > 0 and fine.cells == 0
+    assert fine.steps > 4 * fast.steps
+    assert np.all(fast.status == flight.OK)
+    c, r = fast.columns, fine.columns
+    assert np.all(np.abs(c["apogee_altitude_m"] / r["apogee_altitude_m"] - 1) < 5e-4)
+    for s in vehicle.scenarios:
+        miss = np.hypot(c[f"landing_{s}_east_m"] - r[f"landing_{s}_east_m"],
+                        c[f"landing_{s}_north_m"] - r[f"landing_{s}_north_m"])
+        assert np.all(miss < (5.0 if s == "ballistic" else 1.0)), (s, miss)
+        assert np.all(np.abs(c[f"landing_{s}_time_s"] - r[f"landing_{s}_time_s"]) < 0.02), s
+        assert np.all(np.abs(c[f"landing_{s}_speed_mps"] - r[f"landing_{s}_speed_mps"])
+                      < 0.25), s
+    miss = np.hypot(c["main_deploy_east_m"] - r["main_deploy_east_m"],
+                    c["main_deploy_north_m"] - r["main_deploy_north_m"])
+    assert np.all(miss < 1.0)
+
+
 # ---------------------------------------------------------------------------------------------
 # 6. wind drift
 

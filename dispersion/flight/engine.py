@@ -40,8 +40,9 @@ from dispersion.flight.events import event_functions, event_rates, hermite_root,
 from dispersion.flight.forces import AttitudeForces, PointMassForces
 from dispersion.flight.state import (BOOST, COAST, DESCENT, DONE, INVALID_INPUT, MAX_TIME,
                                      NO_LIFTOFF, NONFINITE, NOT_FLOWN, OK, RAIL, SCENARIOS,
-                                     STATUS_NAMES, Rows)
+                                     STATUS_NAMES, TERMINAL, Rows)
 from dispersion.flight.stepper import DEFAULT_SCHEDULE, StepSchedule, rk_step
+from dispersion.flight.terminal import TerminalDescent
 from dispersion.flight.vehicle import Environment, Vehicle, full_parameters
 from dispersion.geo import enu_to_geodetic
 from dispersion.sampling import physically_valid
@@ -60,6 +61,7 @@ class FlightResult:
     steps: int = 0  # rocket-steps taken (for throughput figures)
     #: per scenario name, int8 codes of that descent (see state.STATUS_NAMES)
     landing_status: dict[str, np.ndarray] | None = None
+    cells: int = 0  # rocket-cells of the settled canopy descent's height quadrature
 
     def status_names(self, scenario: str | None = None) -> np.ndarray:
         """Status names of the ascent, or of one scenario's descent."""
@@ -115,7 +117,12 @@ class Flight:
         m = vehicle.motor
         self._knots = np.asarray(m.time_s, float)
         self.steps = 0
+        self.cells = 0
         self._descent = False
+        # the settled canopy descent, integrated in height (terminal.py), and the rows the
+        # time-stepping loop handed to it
+        self.terminal = None  # built at the first descent, up to the highest apogee
+        self._stash: list[Rows] = []
 
 
     def _deriv(self, t, y, rows, extras=False):
@@ -150,7 +157,7 @@ class Flight:
         max_time = self.schedule.max_time_s
         while len(rows):
             a = rows.a
-            active = a["phase"] != DONE
+            active = a["phase"] < DONE
             n_active = int(active.sum())
             if n_active == 0:
                 break
@@ -173,6 +180,15 @@ class Flight:
             k1, ex = self._deriv(t, y, rows, extras=True)
             self._track(rows, ex)
             self._maxima(rows, ex, active)
+            if self._descent and self.schedule.terminal:
+                settled = self._settled(rows, k1, active)
+                if settled.any():  # the height quadrature takes them from here
+                    self._stash.append(rows.take(np.flatnonzero(settled)))
+                    a["phase"] = np.where(settled, TERMINAL, a["phase"])
+                    active &= ~settled
+                    n_active = int(active.sum())
+                    if n_active == 0:
+                        continue
             h = self._step_sizes(rows, ex)
             nxt = time_events(rows, self._knots)
             clipped = t + h >= nxt
@@ -220,11 +236,98 @@ class Flight:
             # time-triggered actions (burnout, openings) happen at the step's end, after the
             # state events, so that an opening with no delay is seen at its trigger instant
             on_event("time", rows, active & ~bad)
-            late = (a["phase"] != DONE) & (a["t"] > max_time)
+            late = (a["phase"] < DONE) & (a["t"] > max_time)
             if late.any():
                 self._finish(rows, late, MAX_TIME)
         if self.record:
             self._track(rows, None, final=True)
+
+    def _settled(self, rows, k1, active):
+        """Descent rows ready for the height quadrature: under a fully open canopy, with no
+        timed opening still to come and the motor out, and settled near terminal speed (the
+        acceleration ``k1[3:6]`` below the schedule's fractions of g)."""
+        a, s = rows.a, self.schedule
+        t = a["t"]
+        full = (a["c_to"] > 0) & ((a["c_rate"] == 0) | ((t - a["c_t0"]) * a["c_rate"] >= 1.0))
+        ready = active & (a["phase"] == DESCENT) & full & (t >= a["t_burn"])
+        for k in (1, 2):
+            o = a[f"open{k}"]
+            ready &= (o <= t) | np.isinf(o)
+        g = 9.80665
+        ready &= np.abs(k1[5]) < s.settle_vertical * g
+        ready &= np.hypot(k1[3], k1[4]) < s.settle_horizontal * g
+        return ready
+
+    def _descend(self, rows: Rows):
+        """A descent: the time-stepping loop, and the height quadrature for the rows it hands
+        over, which come back to the loop at a deployment altitude, until every row is done."""
+        while len(rows):
+            self._integrate(rows, self._on_descent_event)
+            if not self._stash:
+                return
+            if self.terminal is None:
+                self.terminal = TerminalDescent(
+                    self._point_mass or self.forces, self.env, self.schedule.cell_m,
+                    float(np.nanmax(self.out["apogee_altitude_m"])))
+            settled = Rows.concatenate(self._stash, 6)  # the attitude is frozen under a canopy
+            self._stash = []
+            if self._point_mass is not None:
+                self.forces = self._point_mass
+            rows = self._terminal_phase(settled)
+
+    def _terminal_phase(self, rows: Rows) -> Rows:
+        """Integrate settled canopy rows in height to the ground or their next deployment
+        altitude. Landings are recorded; the rows that reached a deployment altitude are
+        returned, their opening scheduled, for the time-stepping loop."""
+        term, max_time = self.terminal, self.schedule.max_time_s
+        a = rows.a
+        a["delta"] = term.start(rows.y, a)
+        a["stop"] = np.fmax(np.fmax(0.0, a["trig1"]), a["trig2"])
+        back = []
+        while len(rows):
+            a = rows.a
+            live = a["phase"] == DESCENT
+            n_live = int(live.sum())
+            if n_live == 0:
+                break
+            if n_live < 0.5 * len(rows):
+                rows.compact(live)
+                a = rows.a
+                live = np.ones(len(rows), bool)
+            t1, y1, d1, ended = term.cell(a["t"], rows.y, a["delta"], a["stop"], a)
+            self.cells += n_live
+            bad = live & ~np.all(np.isfinite(y1), axis=0)
+            if bad.any():
+                self._finish(rows, bad, NONFINITE)
+            ok = live & ~bad
+            rows.y = np.where(ok, y1, rows.y)
+            a["t"] = np.where(ok, t1, a["t"])
+            a["delta"] = np.where(ok, d1, a["delta"])
+            ended &= ok
+            landed = ended & (a["stop"] <= 0.0)
+            if landed.any():
+                self._on_descent_event(2, rows, landed)
+            if self.record:
+                sub = rows.take(np.flatnonzero(ok))
+                self._track(sub, None, final=True)
+            deployed = ended & ~landed
+            if deployed.any():
+                for k in (1, 2):
+                    at = deployed & (a[f"trig{k}"] == a["stop"])
+                    if at.any():
+                        self._on_descent_event(2 + k, rows, at)
+                self._on_descent_event("time", rows, deployed)
+                back.append(rows.take(np.flatnonzero(deployed)))
+                a["phase"] = np.where(deployed, DONE, a["phase"])
+            late = (a["phase"] == DESCENT) & (a["t"] > max_time)
+            if late.any():
+                self._finish(rows, late, MAX_TIME)
+        if not back:
+            return Rows({}, np.zeros((6, 0)))
+        out = Rows.concatenate(back, 6)
+        for key in ("delta", "stop"):
+            del out.a[key]
+        return out
 
     def _finish(self, rows, sel, status):
         """Ends the selected rows with a failure code: the rocket's in the ascent, only that
@@ -268,7 +371,7 @@ class Flight:
             live = np.ones(len(rows), bool)
             ex = self._deriv(a["t"], rows.y, rows, extras=True)[1] if len(rows) else None
         else:
-            live = a["phase"] != DONE
+            live = a["phase"] < DONE
         if not live.any():
             return
         ph = a["phase"]
@@ -506,11 +609,10 @@ class Flight:
                 for group in (ballistic, ~ballistic):
                     if group.any():
                         self.forces = attitude
-                        self._integrate(descent.take(np.flatnonzero(group)),
-                                        self._on_descent_event)
+                        self._descend(descent.take(np.flatnonzero(group)))
                 self.forces = attitude
-            else:
-                self._integrate(descent, self._on_descent_event)
+            elif len(descent):
+                self._descend(descent)
         out = self.out
         # a descent never flown: its ascent's code, or not_flown for a scenario not had
         landing = {}
@@ -526,7 +628,7 @@ class Flight:
             out[f"landing_{scenario}_lat_deg"] = np.where(np.isfinite(e), lat, np.nan)
             out[f"landing_{scenario}_lon_deg"] = np.where(np.isfinite(e), lon, np.nan)
         return FlightResult(out, self.status, self._trajectories() if self.record else None,
-                            self.steps, landing)
+                            self.steps, landing, self.cells)
 
     def _trajectories(self):
         """Per row id, a dict of arrays (time_s, east_m, ..., phase) in time order.
@@ -589,5 +691,5 @@ def fly(vehicle, env, params=None, turbulence=None, schedule=DEFAULT_SCHEDULE, r
                         np.concatenate([p.status for p in parts]), None,
                         sum(p.steps for p in parts),
                         {s: np.concatenate([p.landing_status[s] for p in parts])
-                         for s in SCENARIOS})
+                         for s in SCENARIOS}, sum(p.cells for p in parts))
 

@@ -13,7 +13,11 @@ SCENARIOS = ("main", "drogue", "ballistic")
 
 # Phases of a row.
 RAIL, BOOST, COAST, DESCENT, DONE = 0, 1, 2, 3, 4
-PHASE_NAMES = {RAIL: "rail", BOOST: "powered", COAST: "coast", DESCENT: "descent", DONE: "done"}
+#: A settled canopy descent, handed from the time-stepping loop to the height quadrature
+#: (:mod:`.terminal`); like DONE, the loop no longer steps it (phases below DONE are stepped).
+TERMINAL = 5
+PHASE_NAMES = {RAIL: "rail", BOOST: "powered", COAST: "coast", DESCENT: "descent", DONE: "done",
+               TERMINAL: "terminal"}
 
 # Status codes of a rocket.
 # Status codes: of a rocket's ascent (``status``) and of each scenario's descent
@@ -35,6 +39,13 @@ class Rows:
 
     def take(self, idx):
         return Rows({k: v[idx] for k, v in self.a.items()}, self.y[:, idx])
+
+    @staticmethod
+    def concatenate(parts: list["Rows"], size: int) -> "Rows":
+        """The rows of several parts, their states cut to the first ``size`` rows of y."""
+        keys = parts[0].a.keys()
+        return Rows({k: np.concatenate([p.a[k] for p in parts]) for k in keys},
+                    np.concatenate([p.y[:size] for p in parts], axis=1))
 
     def compact(self, keep):
         idx = np.flatnonzero(keep)

@@ -7,6 +7,7 @@ table 232); scipy's ``integrate/_ivp/rk.py`` for the layout (a method is its tab
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 
@@ -53,13 +54,25 @@ class StepSchedule:
     #: with the attitude model, each free row's step is also capped at ``pitch`` over its
     #: fastest attitude rate (pitch frequency or damping rate, see AttitudeForces.max_step)
     pitch: float = 1.0
+    #: Under a settled canopy, integrate in height (:mod:`.terminal`) instead of time: cells of
+    #: at most ``cell_m`` [m], entered once the acceleration is below ``settle_vertical`` g
+    #: vertically and ``settle_horizontal`` g horizontally. ``terminal=False`` steps in time
+    #: to the ground (the reference the quadrature is tested against).
+    terminal: bool = True
+    cell_m: float = 50.0
+    settle_vertical: float = 0.02
+    settle_horizontal: float = 0.1
 
     def scaled(self, factor: float) -> "StepSchedule":
-        """Every step multiplied by ``factor`` (for convergence studies)."""
-        return StepSchedule(self.rail_s * factor, self.boost_s * factor, self.coast_s * factor,
-                            self.freefall_s * factor, self.chute_s * factor,
-                            self.stiffness * factor, self.max_time_s, self.method,
-                            self.pitch * factor)
+        """Every step, cell and settling threshold multiplied by ``factor`` (for convergence
+        studies)."""
+        return dataclasses.replace(
+            self, rail_s=self.rail_s * factor, boost_s=self.boost_s * factor,
+            coast_s=self.coast_s * factor, freefall_s=self.freefall_s * factor,
+            chute_s=self.chute_s * factor, stiffness=self.stiffness * factor,
+            pitch=self.pitch * factor, cell_m=self.cell_m * factor,
+            settle_vertical=self.settle_vertical * factor,
+            settle_horizontal=self.settle_horizontal * factor)
 
 
 DEFAULT_SCHEDULE = StepSchedule()
