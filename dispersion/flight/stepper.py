@@ -44,7 +44,7 @@ class StepSchedule:
     """
 
     rail_s: float = 0.02
-    boost_s: float = 0.02
+    boost_s: float = 0.05
     coast_s: float = 0.2
     freefall_s: float = 0.2
     chute_s: float = 1.0
