@@ -3,6 +3,7 @@
 N perturbed Calisto rockets at Spaceport America (RocketPy's reference rocket and site), full
 flight to landing in all three scenarios (main, drogue, ballistic). For each N it prints wall
 time, rocket-steps per second (``FlightResult.steps`` / wall), rockets per second, ms per rocket,
+steps and height cells (``FlightResult.cells``, the settled canopy descent) per rocket,
 and peak memory: each N runs in its own child process, and the figure is that process's peak
 resident set (``resource.getrusage(RUSAGE_SELF).ru_maxrss``) after the flight minus the same
 after imports and a 10-rocket warm-up. (``tracemalloc`` sees numpy's buffers too, but slows the
@@ -305,7 +306,7 @@ def one_size(n, attitude):
     res = fly(vehicle, env, params)
     wall = time.perf_counter() - start
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
-    return {"n": n, "wall": wall, "steps": res.steps, "peak_kib": peak - base,
+    return {"n": n, "wall": wall, "steps": res.steps, "cells": res.cells, "peak_kib": peak - base,
             "not_ok": int(np.count_nonzero(res.status != flight.OK))}
 
 
@@ -327,7 +328,8 @@ def main(argv=None):
         print(f"\n{vehicle.name} at {env.name}, attitude {attitude}; scenarios "
               f"{', '.join(vehicle.scenarios)}; numpy {np.__version__}", flush=True)
         print(f"{'N':>7} {'wall s':>8} {'rocket-steps/s':>15} {'rockets/s':>10} "
-              f"{'ms/rocket':>10} {'steps/rocket':>13} {'peak RSS +MiB':>14}", flush=True)
+              f"{'ms/rocket':>10} {'steps/rocket':>13} {'cells/rocket':>13} {'peak RSS +MiB':>14}",
+              flush=True)
         for n in sizes:
             child = subprocess.run([sys.executable, __file__, "--one", str(n), "--attitude",
                                     attitude], check=True, capture_output=True, text=True)
@@ -335,7 +337,7 @@ def main(argv=None):
             wall = r["wall"]
             per_rocket[attitude, n] = 1e3 * wall / n
             print(f"{n:>7} {wall:>8.2f} {r['steps'] / wall:>15.3e} {n / wall:>10.0f} "
-                  f"{1e3 * wall / n:>10.3f} {r['steps'] / n:>13.0f} "
+                  f"{1e3 * wall / n:>10.3f} {r['steps'] / n:>13.0f} {r['cells'] / n:>13.0f} "
                   f"{r['peak_kib'] / 1024:>14.1f}"
                   + (f"  ({r['not_ok']} not ok)" if r["not_ok"] else ""), flush=True)
     for n in sizes:
