@@ -559,6 +559,14 @@ the landing zones are only as good as the forecast or sounding used.</li>
 <li><b>Recovery.</b> Under a parachute only the parachute's drag is counted (body drag neglected, as RocketPy and
 OpenRocket do). Scenarios: {scenarios}
 <i>ballistic</i> = no parachute opens: the whole rocket falls with its body drag. Separated parts and debris are not modelled.</li>
+<li><b>Settled canopy descent.</b> Once a canopy is fully open, no timed opening is still to come and the rocket's
+acceleration has fallen below 0.02 g vertically and 0.1 g horizontally, the descent is integrated over height instead
+of time, with the quadratic drag linearised about the local terminal state: the rocket sinks at the quasi-steady
+terminal speed (with its lag behind the thickening air, and the slowing from the horizontal air speed) while its
+horizontal velocity relaxes towards the wind plus the Coriolis offset, both solved in closed form over cells of at most
+50 m (on the turbulence nodes; finer near the ground), ending exactly at the ground or at the main's deployment
+altitude. Tested against the time-stepping engine at a quarter of every step, on the thesis rocket and Calisto,
+with and without turbulence: landings within 0.45 m, landing times within 0.007 s, landing speeds within 0.15 m/s.</li>
 <li><b>Containment ellipses</b> (50, 90, 95, 99 %): the sample covariance ellipse around the mean landing point, scaled
 so that exactly that fraction of the simulated landings lies inside (the quantile of the Mahalanobis distance). They hold
 their fraction for any shape of cloud, but they are ellipses: a curved or two-lobed cloud is covered loosely.</li>

@@ -307,9 +307,6 @@ class Flight:
             landed = ended & (a["stop"] <= 0.0)
             if landed.any():
                 self._on_descent_event(2, rows, landed)
-            if self.record:
-                sub = rows.take(np.flatnonzero(ok))
-                self._track(sub, None, final=True)
             deployed = ended & ~landed
             if deployed.any():
                 for k in (1, 2):
@@ -317,6 +314,9 @@ class Flight:
                     if at.any():
                         self._on_descent_event(2 + k, rows, at)
                 self._on_descent_event("time", rows, deployed)
+            if self.record:  # after the openings, so a canopy opening at once labels its instant
+                self._track(rows.take(np.flatnonzero(ok)), None, final=True)
+            if deployed.any():
                 back.append(rows.take(np.flatnonzero(deployed)))
                 a["phase"] = np.where(deployed, DONE, a["phase"])
             late = (a["phase"] == DESCENT) & (a["t"] > max_time)
