@@ -500,7 +500,10 @@ def test_the_fast_engine_lands_where_the_fine_step_reference_does(rocket, site, 
                                               env.turbulence_std_mps, env.turbulence_length_m)
         assert turbulence[0].shape == (3, k)
     params = {k: v[:3] for k, v in _perturbed(7).items() if k not in ("dry_mass_kg",)}
-    reference = dataclasses.replace(flight.DEFAULT_SCHEDULE, terminal=False).scaled(0.25)
+    # the reference steps in time to the ground, and at a quarter of 1 / w everywhere (no
+    # relaxed cap for a settled attitude)
+    reference = dataclasses.replace(flight.DEFAULT_SCHEDULE, terminal=False,
+                                    settled_pitch=flight.DEFAULT_SCHEDULE.pitch).scaled(0.25)
     fast = fly(vehicle, env, params, turbulence=turbulence)
     fine = fly(vehicle, env, params, turbulence=turbulence, schedule=reference)
     assert fast.cells > 0 and fine.cells == 0
@@ -518,6 +521,35 @@ def test_the_fast_engine_lands_where_the_fine_step_reference_does(rocket, site, 
     miss = np.hypot(c["main_deploy_east_m"] - r["main_deploy_east_m"],
                     c["main_deploy_north_m"] - r["main_deploy_north_m"])
     assert np.all(miss < 1.0)
+    if vehicle.attitude == "dynamic":
+        # (max_angle_of_attack_deg is not compared: for Calisto it is reached near apogee, at a
+        # few m/s of air speed, and moves by degrees with any step size, the strict one too)
+        assert np.all(np.abs(c["min_stability_cal"] - r["min_stability_cal"]) < 0.01)
+
+
+def test_the_relaxed_pitch_step_is_inside_rk4s_stability_region():
+    """Where the attitude has settled the step may reach ``settled_pitch`` / w: RK4's
+    amplification |R(z)| stays below 1 on the whole left half-disk of that radius (0.75 at 2,
+    and stability is lost only past about 2.6), so what is left of an oscillation decays."""
+    z = flight.DEFAULT_SCHEDULE.settled_pitch * np.exp(1j * np.linspace(np.pi / 2, 1.5 * np.pi,
+                                                                         2001))
+    r = np.abs(1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24)
+    assert flight.DEFAULT_SCHEDULE.settled_pitch == 2.0 and r.max() < 0.76
+
+
+def test_a_settled_attitude_relaxes_the_step_only_where_it_has_settled():
+    """The relaxed cap saves steps on Calisto (coast and ballistic fall) and leaves the
+    apogee within 5e-5 and the ballistic landing within 0.5 m of the flight without it."""
+    vehicle, env = example("calisto.toml", "spaceport-america.toml")
+    params = {k: v[:4] for k, v in _perturbed(7).items() if k not in ("dry_mass_kg",)}
+    strict = dataclasses.replace(flight.DEFAULT_SCHEDULE, settled_pitch=1.0)
+    fast, slow = fly(vehicle, env, params), fly(vehicle, env, params, schedule=strict)
+    assert fast.steps < 0.9 * slow.steps
+    c, r = fast.columns, slow.columns
+    assert np.all(np.abs(c["apogee_altitude_m"] / r["apogee_altitude_m"] - 1) < 5e-5)
+    miss = np.hypot(c["landing_ballistic_east_m"] - r["landing_ballistic_east_m"],
+                    c["landing_ballistic_north_m"] - r["landing_ballistic_north_m"])
+    assert np.all(miss < 0.5)
 
 
 # ---------------------------------------------------------------------------------------------

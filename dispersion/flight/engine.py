@@ -149,8 +149,29 @@ class Flight:
             h = np.where(chute, np.minimum(s.chute_s, cap), h)
         cap = self.forces.max_step(rows, extras, s.pitch)
         if cap is not None:
+            if s.settled_pitch > s.pitch:  # coasting or falling with a settled attitude
+                settled = self._settled_attitude(rows, extras)
+                cap = np.where(settled, cap * (s.settled_pitch / s.pitch), cap)
             h = np.minimum(h, cap)
         return h
+
+    def _settled_attitude(self, rows, ex):
+        """Rows whose attitude has settled along the air-relative velocity [bool (M,)].
+
+        The body axis then follows the velocity with a trim angle of about (damping / w^2)
+        times the path's turn rate, w the pitch frequency, and nothing oscillates: the step
+        can exceed 1 / w, as long as RK4 stays stable. Asked of each row's own state at the
+        step's start (a rocket flies the same alone or in a batch), every step anew: motor out,
+        angle of attack, residual body rate over w (the oscillation's amplitude) and the turn
+        rate g / |v_air| over w all below ``settled_deg``.
+        """
+        a, tol_deg = rows.a, self.schedule.settled_deg
+        tol = np.radians(tol_deg)
+        rate, vair = ex["rate"], ex["vair"]
+        w = np.sqrt(np.sum(rows.y[9:12] ** 2, axis=0))
+        g = self.forces._gravity[2]
+        return ((rate > 0) & (a["t"] >= a["t_burn"]) & (ex["alpha"] < tol_deg)
+                & (w < tol * rate) & (g < tol * rate * vair))
 
     def _integrate(self, rows: Rows, on_event):
         """Step every row until each is DONE; ``on_event(kind, rows, sub)`` acts on events."""

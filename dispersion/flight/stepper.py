@@ -54,6 +54,13 @@ class StepSchedule:
     #: with the attitude model, each free row's step is also capped at ``pitch`` over its
     #: fastest attitude rate (pitch frequency or damping rate, see AttitudeForces.max_step)
     pitch: float = 1.0
+    #: ... and at ``settled_pitch`` over it where the attitude has settled along the
+    #: air-relative velocity: angle of attack, residual body rate over the pitch frequency and
+    #: the path's turn rate g / |v_air| over it all below ``settled_deg`` [deg], motor out
+    #: (see Flight._settled_attitude). RK4 is stable for |h lambda| <= 2.5 in the whole left
+    #: half-plane (|R| <= 0.87), so 2 keeps a margin while it damps what little is left.
+    settled_pitch: float = 2.0
+    settled_deg: float = 1.0
     #: Under a settled canopy, integrate in height (:mod:`.terminal`) instead of time: cells of
     #: at most ``cell_m`` [m], entered once the acceleration is below ``settle_vertical`` g
     #: vertically and ``settle_horizontal`` g horizontally. ``terminal=False`` steps in time
@@ -70,7 +77,8 @@ class StepSchedule:
             self, rail_s=self.rail_s * factor, boost_s=self.boost_s * factor,
             coast_s=self.coast_s * factor, freefall_s=self.freefall_s * factor,
             chute_s=self.chute_s * factor, stiffness=self.stiffness * factor,
-            pitch=self.pitch * factor, cell_m=self.cell_m * factor,
+            pitch=self.pitch * factor, settled_pitch=self.settled_pitch * factor,
+            cell_m=self.cell_m * factor,
             settle_vertical=self.settle_vertical * factor,
             settle_horizontal=self.settle_horizontal * factor)
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dispersion import aero, atmosphere, gravity, motor as motor_mod, wind as wind_mod
+from dispersion import aero, atmosphere, gravity, motor as motor_mod, weather, wind as wind_mod
 from dispersion.config import ROCKET_UNCERTAIN, SITE_UNCERTAIN, RocketConfig, SiteConfig
 from dispersion.errors import ConfigError
 
@@ -253,10 +253,18 @@ class Environment:
         return np.arange(n) * self.grid_step_m
 
     @classmethod
-    def from_config(cls, site: SiteConfig, wind_file=None) -> "Environment":
-        """The site's atmosphere and wind; ``wind_file`` (CSV profile or Wyoming sounding)
-        replaces the wind, and for a sounding also temperature and pressure."""
+    def from_config(cls, site: SiteConfig, wind_file=None, wind_time=None) -> "Environment":
+        """The site's atmosphere and wind; ``wind_file`` (CSV profile, Wyoming sounding or
+        NetCDF weather file) replaces the wind, and for a sounding or weather file also
+        temperature and pressure. ``wind_time`` (ISO UTC) is the instant flown from a weather
+        file, the ``--wind`` one or else the site's ``[wind] model = "reanalysis"`` (where it
+        replaces the site's ``time``); ConfigError when there is no weather file to use it."""
         atmos_cfg, wind_cfg = site.atmosphere, site.wind
+        reanalysis = wind_file is None and wind_cfg.model == "reanalysis"
+        if wind_time is not None and not reanalysis and (
+                wind_file is None or not weather.is_weather_file(wind_file)):
+            raise ConfigError(f"--wind-time {wind_time}: only used with a NetCDF weather file "
+                              f"(--wind FILE.nc, or a site with [wind] model = \"reanalysis\")")
         sounding = None
         if atmos_cfg.model == "sounding":
             sounding = wind_mod.load_wyoming(atmos_cfg.sounding)
@@ -264,8 +272,11 @@ class Environment:
         else:
             atmos = atmosphere.Atmosphere.standard(site.elevation_m, atmos_cfg.ground_temperature_k,
                                                    atmos_cfg.ground_pressure_pa)
-        if wind_file is not None:
-            wind, override = wind_from_file(wind_file, site.elevation_m)
+        if wind_file is not None or reanalysis:
+            wind, override = wind_from_file(
+                wind_file if wind_file is not None else wind_cfg.file, site.elevation_m,
+                latitude_deg=site.latitude_deg, longitude_deg=site.longitude_deg,
+                time=wind_time if (wind_time is not None or not reanalysis) else wind_cfg.time)
             if override is not None:
                 atmos = atmosphere.Atmosphere.from_sounding(override, site.elevation_m)
         elif wind_cfg.model == "constant":
@@ -294,16 +305,28 @@ class Environment:
         return np.arange(int(math.ceil(self.turbulence_top_m / step)) + 1) * step
 
 
-def wind_from_file(path, ground_elevation_m):
-    """A wind file given on the command line: a CSV profile (``.csv``) or a Wyoming sounding.
+def wind_from_file(path, ground_elevation_m, *, latitude_deg=None, longitude_deg=None,
+                   time=None):
+    """A wind file: a CSV profile (``.csv``), a NetCDF weather file (``.nc``, or a NetCDF
+    signature; :mod:`dispersion.weather`) or a Wyoming sounding.
 
-    Returns (WindProfile, Sounding or None): the sounding also replaces the atmosphere.
+    A weather file is read at the site (``latitude_deg``, ``longitude_deg`` [deg]) and the UTC
+    instant ``time`` (ISO text; None for a file with one time step).
+
+    Returns (WindProfile, Sounding, weather Profile or None): the sounding or the weather
+    profile also replaces the atmosphere (both have levels of height, temperature, pressure).
     """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: --wind names no such file")
     if path.suffix.lower() == ".csv":
         return wind_mod.load_profile_csv(path), None
+    if weather.is_weather_file(path):
+        if latitude_deg is None or longitude_deg is None:
+            raise ConfigError(f"{path}: a weather file needs the site's latitude and longitude")
+        profile = weather.read_profile(path, latitude_deg, longitude_deg, ground_elevation_m,
+                                       time)
+        return profile.wind_profile(), profile
     sounding = wind_mod.load_wyoming(path)
     return sounding.wind_profile(ground_elevation_m), sounding
 
