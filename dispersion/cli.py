@@ -1,4 +1,4 @@
-"""Command line: ``dispersion run | fly | stats | report | check`` (SPEC 3.1).
+"""Command line: ``dispersion run | fly | stats | report | check | aim`` (SPEC 3.1).
 
 Exit codes (SPEC 3.1): 0 success; 2 bad input (one line naming the file and key, never a
 traceback), a damaged run included (its part files do not match its manifest); 3 ``check`` no-go;
@@ -52,7 +52,11 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", action="store_true", help="finish the run --run-id (files, "
                    "-n, --chunk-size and --sampler default to the run's own)")
     r.add_argument("--sampler", help="random (default) | lhs | sobol")
-    r.add_argument("--wind", help="wind file for this run: CSV profile or Wyoming sounding")
+    r.add_argument("--wind", help="wind file for this run: CSV profile, Wyoming sounding or "
+                   "NetCDF weather file (ERA5, GFS)")
+    r.add_argument("--wind-time", help="UTC instant flown from a NetCDF --wind file (or the "
+                   "site's reanalysis file), e.g. 2023-10-13T12:00Z; needed when it holds "
+                   "several times")
     r.add_argument("--backend", default="loky", help="loky (local processes) | dask")
     r.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
     r.add_argument("--no-report", action="store_true", help="skip report.html and KML/GeoJSON")
@@ -61,7 +65,10 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("rocket", nargs="?")
     f.add_argument("site", nargs="?")
     f.add_argument("--out", help="trajectory file, .csv or .parquet")
-    f.add_argument("--wind", help="wind file: CSV profile or Wyoming sounding")
+    f.add_argument("--wind", help="wind file: CSV profile, Wyoming sounding or NetCDF "
+                   "weather file (ERA5, GFS)")
+    f.add_argument("--wind-time", help="UTC instant flown from a NetCDF weather file, e.g. "
+                   "2023-10-13T12:00Z")
 
     s = sub.add_parser("stats", help="statistics of a run (recomputed from its samples)")
     s.add_argument("run_dir")
@@ -76,6 +83,32 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("run_dir")
     c.add_argument("--max-outside", type=float, default=1e-3,
                    help="largest acceptable 95%% upper bound of P(outside) (default 1e-3)")
+
+    a = sub.add_parser("aim", help="wind weighting, and the rail setting that puts the "
+                       "nominal impact on a target")
+    a.add_argument("rocket", nargs="?", help="rocket TOML (default: the thesis rocket)")
+    a.add_argument("site", nargs="?", help="site TOML (default: Hisar range, Aksaray)")
+    a.add_argument("--wind", help="wind file to aim against: CSV profile, Wyoming sounding or "
+                   "NetCDF weather file")
+    a.add_argument("--wind-time", help="UTC instant flown from a NetCDF weather file, e.g. "
+                   "2023-10-13T12:00Z")
+    a.add_argument("--scenario", default="ballistic", choices=("ballistic", "main", "drogue"),
+                   help="whose nominal impact to put on the target (default ballistic)")
+    a.add_argument("--target", default="nominal", help="nominal (the still-air impact at the "
+                   "site's rail setting; default) | centre (of the range boundary) | E,N [m]")
+    a.add_argument("--max-tilt-deg", type=float, default=20.0, help="largest tilt of the rail "
+                   "from vertical (default 20)")
+    a.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    a.add_argument("--run", action="store_true", help="then fly the Monte Carlo run at the "
+                   "aimed setting (the flags below as for `dispersion run`)")
+    a.add_argument("-n", type=int, help="--run: number of rockets (default 5000)")
+    a.add_argument("--seed", type=int, help="--run: root seed")
+    a.add_argument("--jobs", type=int, default=1, help="--run: worker processes (default 1)")
+    a.add_argument("--chunk-size", type=int, help="--run: rockets per chunk (default 4000)")
+    a.add_argument("--sampler", help="--run: random (default) | lhs | sobol")
+    a.add_argument("--out", default="results", help="--run: parent directory of runs")
+    a.add_argument("--run-id", help="--run: run id (default: UTC time and a config hash)")
+    a.add_argument("--no-report", action="store_true", help="--run: skip the report")
     return p
 
 
@@ -105,7 +138,7 @@ def _cmd_run(args) -> int:
                          chunk_size=args.chunk_size, out_dir=args.out, run_id=args.run_id,
                          resume=args.resume, sampler=args.sampler, wind_file=args.wind,
                          backend=args.backend, scheduler=args.scheduler,
-                         report=not args.no_report)
+                         report=not args.no_report, wind_time=args.wind_time)
     wall = time.perf_counter() - t0
     summary = stats.read_summary(run_dir)
     print(stats.format_summary(summary))
@@ -301,7 +334,7 @@ def _cmd_fly(args) -> int:
     out = Path(args.out) if args.out else None
     if out is not None and out.suffix.lower() not in (".csv", ".parquet"):
         raise ConfigError(f"{out}: --out must end in .csv or .parquet")
-    inputs = runner.load_inputs(args.rocket, args.site, args.wind)
+    inputs = runner.load_inputs(args.rocket, args.site, args.wind, args.wind_time)
     if out is not None:
         if out.is_dir():
             raise ConfigError(f"{out}: --out is a directory; give a .csv or .parquet file")
@@ -391,6 +424,46 @@ COMMANDS = {"run": _cmd_run, "fly": _cmd_fly, "stats": _cmd_stats, "report": _cm
             "check": _cmd_check}
 
 
+def _cmd_aim(args) -> int:
+    """``dispersion aim``: the wind weighting table and the aimed rail setting
+    (:mod:`dispersion.aim`); with ``--run``, the Monte Carlo run at that setting, whose
+    manifest records ``aim``."""
+    from dispersion import aim, runner, stats, windinfo
+
+    aim.parse_target(args.target)  # bad flags fail before anything is loaded or flown
+    aim.check_max_tilt(args.max_tilt_deg)
+    if args.run and args.run_id is not None:
+        runner.check_run_id(args.run_id)
+    inputs = runner.load_inputs(args.rocket, args.site, args.wind, args.wind_time)
+    for line in runner.describe_inputs(inputs):
+        print(f"dispersion: {line}", file=sys.stderr)
+    result = aim.aim(inputs, args.scenario, args.target, args.max_tilt_deg)
+    windinfo.warn(inputs, result["apogee_still_air_m"])
+    if not args.json:
+        print(aim.format_aim(result, inputs.rocket.name, inputs.site.name))
+    if args.run:
+        run_dir = aim.run_aimed(inputs, result, out_dir=args.out, run_id=args.run_id,
+                                report=not args.no_report, n=args.n, seed=args.seed,
+                                jobs=args.jobs, chunk_size=args.chunk_size,
+                                sampler=args.sampler)
+        result["run_dir"] = str(run_dir)
+        if not args.json:
+            summary = stats.read_summary(run_dir)
+            print()
+            print(f"Monte Carlo run at the aimed setting (elevation "
+                  f"{result['elevation_deg']:.2f} deg, azimuth {result['azimuth_deg']:.1f} deg):")
+            print(stats.format_summary(summary))
+            code, lines = stats.verdict(summary)
+            print(lines[0] if code != 2 else "no range boundary: no go / no-go verdict")
+            print(f"results: {run_dir} (`dispersion check` gives the go / no-go exit code)")
+    if args.json:
+        print(json.dumps(result, indent=1, allow_nan=False))
+    return 0
+
+
+COMMANDS["aim"] = _cmd_aim
+
+
 def _resume_command(run_dir: Path) -> str:
     return f"dispersion run --resume --run-id {run_dir.name} --out {run_dir.parent}"
 
@@ -427,7 +500,7 @@ def main(argv=None) -> int:
     _sigterm_seen, previous, installed = False, None, False
     try:
         args = _parser().parse_args(argv)
-        if args.command == "run":
+        if args.command == "run" or (args.command == "aim" and args.run):
             try:
                 previous = signal.signal(signal.SIGTERM, _on_sigterm)
                 installed = True

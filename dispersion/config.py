@@ -237,13 +237,15 @@ class Turbulence:
 
 @dataclass(frozen=True)
 class WindConfig:
-    model: str  # "constant" | "power_law" | "profile" | "sounding"
+    model: str  # "constant" | "power_law" | "profile" | "sounding" | "reanalysis"
     speed_mps: float = 0.0
     from_deg: float = 0.0
     reference_height_m: float = 10.0
     exponent: float = 0.14
     profile: Path | None = None
     turbulence: Turbulence | None = None
+    file: Path | None = None  # reanalysis: NetCDF weather file (dispersion.weather)
+    time: str | None = None  # reanalysis: the UTC instant flown, ISO 8601 "...Z"
 
 
 @dataclass(frozen=True)
@@ -676,7 +678,8 @@ def load_site(path: str | Path) -> SiteConfig:
         at.done()
 
     wt = root.table("wind")
-    model = wt.str("model", choices=("constant", "power_law", "profile", "sounding"))
+    model = wt.str("model", choices=("constant", "power_law", "profile", "sounding",
+                                     "reanalysis"))
     speed = wt.float("speed_mps", required=model in ("constant", "power_law"), default=0.0,
                      nonneg=True, high=150.0)
     from_deg = wt.float("from_deg", required=model in ("constant", "power_law"), default=0.0)
@@ -687,6 +690,24 @@ def load_site(path: str | Path) -> SiteConfig:
         wt._fail("profile", 'is only used with model = "profile"')
     if model == "sounding" and atmosphere.sounding is None:
         wt._fail("model", 'is "sounding", but [atmosphere] names no `sounding` file')
+    weather_file = wt.file("file", required=model == "reanalysis")
+    weather_time = wt.str("time", required=False)
+    if model != "reanalysis":
+        for key, value in (("file", weather_file), ("time", weather_time)):
+            if value is not None:
+                wt._fail(key, 'is only used with model = "reanalysis"')
+    else:
+        for key in ("speed_mps", "from_deg", "profile", "reference_height_m", "exponent"):
+            if wt.has(key):
+                wt._fail(key, 'is not used with model = "reanalysis" (the wind comes from `file`)')
+        if atmosphere.sounding is not None or atmosphere.ground_temperature_k is not None \
+                or atmosphere.ground_pressure_pa is not None:
+            wt._fail("model", 'is "reanalysis": temperature and pressure come from its `file`; '
+                              'remove the [atmosphere] sounding and ground values')
+        if weather_time is not None:
+            from dispersion.weather import format_time, parse_time
+
+            weather_time = format_time(parse_time(weather_time, wt._where("time")))
     tt = wt.table("turbulence", required=False)
     turbulence = None
     if tt is not None:
@@ -695,7 +716,8 @@ def load_site(path: str | Path) -> SiteConfig:
                                                               positive=True))
         tt.done()
     wt.done()
-    wind = WindConfig(model, speed, from_deg, ref, exponent, profile, turbulence)
+    wind = WindConfig(model, speed, from_deg, ref, exponent, profile, turbulence,
+                      weather_file, weather_time)
 
     boundary = None
     rg = root.table("range", required=False)

@@ -2,9 +2,11 @@
 
 A run of N rockets is cut into chunks of ``chunk_size``. Chunk k draws its rockets from the k-th
 child of the run's root ``numpy.random.SeedSequence`` and is flown and written by one worker,
-which writes ``samples/.part-NNNNN.parquet.tmp`` and renames it to ``samples/part-NNNNN.parquet``
-when complete. Only a few numbers travel back to the parent, which records each finished chunk in
-``manifest.json`` (rewritten atomically). A run killed at any point leaves only complete part
+which writes ``samples/.part-NNNNN.parquet.<attempt>.tmp`` and renames it to
+``samples/part-NNNNN.parquet`` when complete. Each attempt at a chunk leaves a marker first, so
+that the run can report the chunks a Dask scheduler flew again after losing a worker. Only a few
+numbers travel back to the parent, which records each finished chunk in ``manifest.json``
+(rewritten atomically). A run killed at any point leaves only complete part
 files, and ``--resume`` with the same run id flies just the missing chunks: the content of a chunk
 depends on the seed, the sampler and the chunk size alone, so the resumed run is identical to an
 uninterrupted one. Each part's SHA-256 and row count go into its manifest entry when it is
@@ -32,6 +34,7 @@ import os
 import re
 import sys
 import time
+import uuid
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,6 +51,7 @@ PART = "part-{:05d}.parquet"
 DEFAULT_N = 5000
 DEFAULT_CHUNK = 4000  # ~230 MB per worker; per-step overhead is amortised over more rockets
 INPUTS = "inputs"  # the run's copies of its input files
+ATTEMPT = ".attempt-"  # samples/.attempt-NNNNN-<pid>-<uuid>: one per attempt to fly chunk NNNNN
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -80,6 +84,7 @@ class Inputs:
     vehicle: flight.Vehicle
     env: flight.Environment
     wind_file: Path | None
+    wind_time: str | None = None  # --wind-time, ISO UTC: the instant flown from a weather file
 
     @property
     def distributions(self):
@@ -92,16 +97,20 @@ class Inputs:
         return d
 
 
-def load_inputs(rocket_path=None, site_path=None, wind_file=None) -> Inputs:
-    """Load rocket, site and optional wind file; ConfigError on anything wrong."""
+def load_inputs(rocket_path=None, site_path=None, wind_file=None, wind_time=None) -> Inputs:
+    """Load rocket, site and optional wind file (``wind_time``: the UTC instant flown from a
+    NetCDF weather file, ISO 8601); ConfigError on anything wrong."""
     rocket = config.load_rocket(rocket_path or config.default_rocket_path())
     site = config.load_site(site_path or config.default_site_path())
     vehicle = flight.Vehicle.from_config(rocket)
     wind_path = Path(wind_file).resolve() if wind_file is not None else None
-    env = flight.Environment.from_config(site, wind_path)
+    if wind_time is not None:
+        from dispersion.weather import format_time, parse_time
+        wind_time = format_time(parse_time(wind_time))
+    env = flight.Environment.from_config(site, wind_path, wind_time)
     if env.turbulence_std_mps > 0:
         env = dataclasses.replace(env, turbulence_top_m=turbulence_top(vehicle, env))
-    return Inputs(rocket, site, vehicle, env, wind_path)
+    return Inputs(rocket, site, vehicle, env, wind_path, wind_time)
 
 
 def is_default(path, default) -> bool:
@@ -128,13 +137,14 @@ def describe_inputs(inputs: Inputs) -> list[str]:
 def input_files(inputs: Inputs) -> list[tuple[str, Path]]:
     """Every file the run reads, by role: (role, absolute path) pairs (SPEC 3.1).
 
-    Roles: rocket, site, motor, drag_power_off, drag_power_on, wind_profile, sounding, wind_file.
+    Roles: rocket, site, motor, drag_power_off, drag_power_on, wind_profile, sounding,
+    weather_file (a site's reanalysis file), wind_file.
     """
     r, s = inputs.rocket, inputs.site
     files = (("rocket", r.path), ("site", s.path), ("motor", r.motor.file),
              ("drag_power_off", r.drag.power_off), ("drag_power_on", r.drag.power_on),
              ("wind_profile", s.wind.profile), ("sounding", s.atmosphere.sounding),
-             ("wind_file", inputs.wind_file))
+             ("weather_file", s.wind.file), ("wind_file", inputs.wind_file))
     return [(role, Path(path).resolve()) for role, path in files if path is not None]
 
 
@@ -265,8 +275,17 @@ def chunk_table(inputs: Inputs, run_id: str, first_id: int, params, result) -> p
 
 def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n: int,
               first_id: int, sampler: str) -> dict:
-    """Draw, fly and write chunk k; return a few figures for the manifest (worker side)."""
+    """Draw, fly and write chunk k; return a few figures for the manifest (worker side).
+
+    Each call is one attempt: it drops an attempt marker first (:func:`attempts`), and writes
+    through a temporary file of its own, so that two attempts of one chunk (a Dask task re-run
+    after its worker was lost, while the first still finishes) never share a half-written file;
+    both write the same bytes, and ``os.replace`` is atomic, so the part is whole either way.
+    """
     t0 = time.perf_counter()
+    samples = Path(run_dir) / "samples"
+    attempt = f"{os.getpid()}-{uuid.uuid4().hex}"
+    (samples / f"{ATTEMPT}{k:05d}-{attempt}").touch()
     params, turbulence = draw_chunk(inputs, entropy, k, n, sampler)
     result = flight.fly(inputs.vehicle, inputs.env, params, turbulence, n=n)
     table = chunk_table(inputs, run_id, first_id, params, result)
@@ -274,9 +293,8 @@ def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n
     buf = pa.BufferOutputStream()
     pq.write_table(table, buf, compression="zstd")
     data = buf.getvalue()
-    samples = Path(run_dir) / "samples"
     final = samples / PART.format(k)
-    tmp = samples / f".{final.name}.{os.getpid()}.tmp"
+    tmp = samples / f".{final.name}.{attempt}.tmp"
     try:
         _write_part(tmp, data)
         os.replace(tmp, final)
@@ -296,6 +314,28 @@ def _write_part(path: Path, data) -> None:
         fh.write(data)
         fh.flush()
         os.fsync(fh.fileno())
+
+
+def attempts(samples: Path) -> dict[int, int]:
+    """How many times each chunk was started, from the attempt markers in ``samples/``.
+
+    Every call of :func:`run_chunk` leaves ``.attempt-NNNNN-<pid>-<uuid>`` (dot-prefixed, so
+    Parquet readers skip it) before it flies, wherever it runs. A chunk with two or more was
+    started again: under Dask, the scheduler re-runs a task whose worker was lost (or whose
+    finished result was lost with it). Counting files works for every backend and needs nothing
+    from the scheduler but a directory shared with the workers, which the parts need anyway.
+    """
+    counts: dict[int, int] = {}
+    for marker in samples.glob(f"{ATTEMPT}*"):
+        k = int(marker.name[len(ATTEMPT):].split("-", 1)[0])
+        counts[k] = counts.get(k, 0) + 1
+    return counts
+
+
+def _clear_attempts(samples: Path) -> None:
+    """Remove the attempt markers, and the temporary files of attempts killed while writing."""
+    for path in [*samples.glob(f"{ATTEMPT}*"), *samples.glob(".part-*.tmp")]:
+        path.unlink(missing_ok=True)
 
 
 def part_problem(path: Path, rows: int, sha256: str | None = None) -> str | None:
@@ -363,8 +403,9 @@ def new_manifest(inputs: Inputs, run_id: str, entropy: int, sampler: str, n: int
         "site": {"path": str(inputs.site.path), "sha256": digests["site"],
                  "default": is_default(inputs.site.path, config.default_site_path()),
                  "config": site_cfg},
-        "wind_file": ({"path": str(inputs.wind_file), "sha256": digests["wind"]}
-                      if inputs.wind_file else None),
+        "wind_file": ({"path": str(inputs.wind_file), "sha256": digests["wind"],
+                       "time": inputs.wind_time} if inputs.wind_file else None),
+        "wind_time": inputs.wind_time,
         "nominal": nominal,
         "wind": wind,
         "warnings": list(wind["warnings"]),
@@ -381,6 +422,7 @@ def _check_resume(manifest: dict, inputs: Inputs, path: Path, entropy, sampler, 
     checks = [("rocket config", manifest["rocket"]["sha256"], digests["rocket"]),
               ("site config", manifest["site"]["sha256"], digests["site"]),
               ("wind file", (manifest.get("wind_file") or {}).get("sha256"), digests.get("wind")),
+              ("--wind-time", manifest.get("wind_time"), inputs.wind_time),
               ("sampler", manifest["sampler"], sampler),
               ("dispersion code (version, sources)",
                (manifest.get("version"), manifest.get("code_sha256")),
@@ -399,8 +441,14 @@ def _check_resume(manifest: dict, inputs: Inputs, path: Path, entropy, sampler, 
 # the run
 
 
-def _parallel(jobs: int, backend: str, scheduler: str | None):
-    """The joblib configuration for the run's workers, and what to close after (or None)."""
+def _parallel(jobs: int, backend: str, scheduler: str | None, shared=()):
+    """The joblib configuration for the run's workers, and what to close after (or None).
+
+    Under Dask, the arguments in ``shared`` (the same object in every call) are sent once to
+    every worker. Left to itself, joblib would scatter each to one worker only, and a worker lost
+    with the only copy would fail every chunk still to fly: the scheduler cannot recompute
+    scattered data (distributed.scheduler, ``remove_worker``: "lost scattered data").
+    """
     import joblib
 
     if backend == "dask":
@@ -410,7 +458,7 @@ def _parallel(jobs: int, backend: str, scheduler: str | None):
         # (the client must exist before the joblib configuration that looks it up)
         if scheduler:
             client = Client(scheduler)
-            return joblib.parallel_config(backend="dask"), client
+            return joblib.parallel_config(backend="dask", scatter=list(shared)), client
         # Client.close() leaves a cluster it was handed running: close ours too, or every run
         # leaves a scheduler and `jobs` worker processes behind in the calling process.
         # Its workers ignore SIGINT: a Ctrl-C reaches the whole process group, and this process
@@ -418,7 +466,7 @@ def _parallel(jobs: int, backend: str, scheduler: str | None):
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
                                dashboard_address=None, preload=[_WORKER_IGNORES_SIGINT])
         closer = _ClientAndCluster(Client(cluster), cluster)
-        return joblib.parallel_config(backend="dask"), closer
+        return joblib.parallel_config(backend="dask", scatter=list(shared)), closer
     return joblib.parallel_config(backend="loky", n_jobs=jobs), None
 
 
@@ -496,7 +544,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         jobs: int = 1, chunk_size: int | None = None, out_dir="results",
         run_id: str | None = None, resume: bool = False, sampler: str | None = None,
         wind_file=None, backend: str = "loky", scheduler: str | None = None, report: bool = True,
-        progress: bool | None = None) -> Path:
+        progress: bool | None = None, wind_time: str | None = None) -> Path:
     """Fly a Monte Carlo run and write ``out_dir/<run_id>/`` (SPEC 3.4). Returns the run dir.
 
     ``n``, ``chunk_size``, ``sampler`` default to 5000, 4000 and ``random``; when resuming, what
@@ -524,7 +572,8 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
             manifest = json.loads(manifest_path.read_text())
             recorded = (manifest["samples"], manifest["chunk_size"], manifest["sampler"],
                         manifest["rocket"]["path"], manifest["site"]["path"],
-                        (manifest.get("wind_file") or {}).get("path"))
+                        (manifest.get("wind_file") or {}).get("path"),
+                        manifest.get("wind_time"))
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ConfigError(f"{manifest_path}: cannot resume: unreadable manifest ({exc!r})") \
                 from None
@@ -534,6 +583,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         rocket_path = rocket_path or recorded[3]
         site_path = site_path or recorded[4]
         wind_file = wind_file or recorded[5]
+        wind_time = wind_time or recorded[6]
     n = DEFAULT_N if n is None else n
     chunk_size = DEFAULT_CHUNK if chunk_size is None else chunk_size
     sampler = sampler or "random"
@@ -553,7 +603,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         raise ConfigError("--scheduler: only used with --backend dask")
     if scheduler is not None:
         _probe_scheduler(scheduler)
-    inputs = load_inputs(rocket_path, site_path, wind_file)
+    inputs = load_inputs(rocket_path, site_path, wind_file, wind_time)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError(f"{out_dir}: --out is not a directory")
@@ -610,16 +660,19 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
 
         bar = tqdm(total=n, initial=n - sum(c["rows"] for c in todo), unit="rocket",
                    disable=not progress, desc=run_id, leave=False)
+        retried = []
         try:
             if todo:
-                _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs,
-                            backend, scheduler, manifest, manifest_path, bar, t0, wall_before)
+                retried = _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size,
+                                      todo, jobs, backend, scheduler, manifest, manifest_path,
+                                      bar, t0, wall_before)
         finally:
             bar.close()
         manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
         manifest.setdefault("sessions", []).append(
             {"rockets": sum(c["rows"] for c in todo),
-             "flight_wall_time_s": round(time.perf_counter() - t0, 3)})
+             "flight_wall_time_s": round(time.perf_counter() - t0, 3),
+             "retried_chunks": retried})
         manifest["complete"] = True
         _atomic_json(manifest_path, manifest)
         summary = stats.write_summary(run_dir)
@@ -676,14 +729,20 @@ def _chunks_to_fly(manifest: dict, samples: Path) -> list[dict]:
 
 def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs, backend,
                 scheduler, manifest, manifest_path, bar, t0, wall_before):
+    """Fly the chunks of ``todo``, recording each in the manifest as it lands; return the indices
+    of the chunks that were started more than once (:func:`_note_retries`)."""
     import joblib
 
+    samples = Path(run_dir) / "samples"
+    _clear_attempts(samples)  # markers of a session that was killed count for nothing
     by_index = {c["index"]: c for c in manifest["chunks"]}
     # absolute: a worker of a remote Dask cluster (--scheduler) has a working directory of its own
     where = str(Path(run_dir).resolve())
-    calls = (joblib.delayed(run_chunk)(inputs, where, run_id, entropy, c["index"],
-                                       c["rows"], c["index"] * chunk_size, sampler)
-             for c in todo)
+
+    def calls(chunks):
+        return (joblib.delayed(run_chunk)(inputs, where, run_id, entropy, c["index"],
+                                          c["rows"], c["index"] * chunk_size, sampler)
+                for c in chunks)
 
     def record(info):
         chunk = by_index[info["index"]]
@@ -694,23 +753,84 @@ def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, job
         _atomic_json(manifest_path, manifest)
         bar.update(info["rows"])
 
-    if jobs == 1 and backend == "loky":
-        # in-process: no worker start-up, and the same code path as a worker
-        for call in calls:
-            func, args, kwargs = call
-            record(func(*args, **kwargs))
-        return
-    context, client = _parallel(jobs, backend, scheduler)
     try:
-        with context, warnings.catch_warnings():
-            # joblib says so when a stop cancels the chunks in flight; they are flown on resume
-            warnings.filterwarnings("ignore", message=r"\d+ tasks which were still being "
-                                    r"processed by the workers have been cancelled")
-            for info in joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")(calls):
-                record(info)
+        if jobs == 1 and backend == "loky":
+            # in-process: no worker start-up, and the same code path as a worker
+            for call in calls(todo):
+                func, args, kwargs = call
+                record(func(*args, **kwargs))
+        else:
+            _fly_in_workers(calls, todo, record, inputs, jobs, backend, scheduler)
     except BaseException:
-        if client is not None:
-            _close_quietly(client)
+        for marker in samples.glob(f"{ATTEMPT}*"):  # the next session starts its own count
+            marker.unlink(missing_ok=True)
         raise
-    if client is not None:
-        client.close()
+    return _note_retries(samples, todo)
+
+
+def _fly_in_workers(calls, todo, record, inputs, jobs, backend, scheduler):
+    """Fly the chunks of ``todo`` with joblib (loky or Dask), calling ``record`` as each lands."""
+    import joblib
+
+    pending = list(todo)
+    for round_ in range(1, LOST_RESULT_ROUNDS + 1):
+        context, client = _parallel(jobs, backend, scheduler, shared=[inputs])
+        try:
+            with context, warnings.catch_warnings():
+                # joblib says so when a stop cancels the chunks in flight; they are flown on resume
+                warnings.filterwarnings("ignore", message=r"\d+ tasks which were still being "
+                                        r"processed by the workers have been cancelled")
+                for info in joblib.Parallel(n_jobs=jobs,
+                                            return_as="generator_unordered")(calls(pending)):
+                    record(info)
+        except BaseException as exc:
+            if client is not None:
+                _close_quietly(client)
+            pending = [c for c in pending if c["status"] != "done"]
+            if not (_lost_result(exc, backend) and pending and round_ < LOST_RESULT_ROUNDS):
+                raise
+            print(f"dispersion: note: a chunk's result was lost with its Dask worker "
+                  f"({type(exc).__name__}); flying the {len(pending)} chunk(s) not yet recorded "
+                  f"again", file=sys.stderr)
+            continue
+        if client is not None:
+            client.close()
+        break
+
+
+# How many times the parent submits the chunks not yet recorded, when Dask loses a result.
+LOST_RESULT_ROUNDS = 3
+
+
+def _lost_result(exc: BaseException, backend: str) -> bool:
+    """Whether a failure of the Dask backend is a result lost with a worker, not a chunk's error.
+
+    The scheduler flies again a task whose worker is lost, but a result lost between the task's
+    end and the client's gather (the worker died in between) can end as a cancelled future
+    ("already forgotten"), which joblib raises and which stops the whole Parallel call. The
+    chunks are whole on disk or not at all, so the parent can simply submit the ones it has not
+    recorded yet. KilledWorker (a chunk that took down several workers) is a real error.
+    """
+    import concurrent.futures
+
+    return backend == "dask" and isinstance(exc, concurrent.futures.CancelledError)
+
+
+def _note_retries(samples: Path, chunks: list[dict]) -> list[int]:
+    """Record in each flown chunk's entry how many ``attempts`` it took, say on stderr which
+    were flown more than once, and remove the markers; return those chunks' indices.
+
+    A chunk's content depends on the seed, the sampler and the chunk size alone, so a chunk flown
+    again is the same chunk: this is a report, not a repair.
+    """
+    counts = attempts(samples)
+    for chunk in chunks:
+        chunk["attempts"] = max(1, counts.get(chunk["index"], 0))
+    retried = sorted(c["index"] for c in chunks if c["attempts"] > 1)
+    if retried:
+        which = ", ".join(map(str, retried))
+        print(f"dispersion: note: chunk{'s' if len(retried) > 1 else ''} {which} "
+              f"{'were' if len(retried) > 1 else 'was'} flown again after a worker was lost",
+              file=sys.stderr)
+    _clear_attempts(samples)
+    return retried

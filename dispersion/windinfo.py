@@ -4,10 +4,13 @@ the wind data can describe this flight (SPEC 3.3, 3.4, 3.5; issue 9 items 1 and 
 :func:`describe` returns the manifest's ``wind`` block::
 
     {"description": str, "source": "site" | "file",
-     "kind": "constant" | "power_law" | "profile" | "sounding",
+     "kind": "constant" | "power_law" | "profile" | "sounding" | "reanalysis",
      "path": str | None, "sha256": str | None,
      "station": {"id", "number", "name", "latitude_deg", "longitude_deg", "elevation_m",
                  "time"} | None,
+     "weather": {"time", "number", "latitude_deg", "longitude_deg",
+                 "grid_points": [{"latitude_deg", "longitude_deg", "weight"}, ...],
+                 "time_steps": [{"time", "weight"}, ...], "expver", "variables"} | None,
      "header": str | None, "top_agl_m": float | None, "bottom_agl_m": float | None,
      "profile": {"height_agl_m", "speed_mps", "from_deg", "temperature_k" | None,
                  "pressure_pa" | None},
@@ -19,8 +22,9 @@ per-rocket speed scale or direction offset, no turbulence.
 
 What the engine assumes outside the wind data (:meth:`dispersion.wind.WindProfile.east_north`):
 the wind is held at the top level's value above the top and at the bottom level's value below
-the bottom (``numpy.interp``); a sounding's air follows the 1976 standard atmosphere shifted to
-pass through its top level above it (:meth:`dispersion.atmosphere.Atmosphere.from_sounding`).
+the bottom (``numpy.interp``); a sounding's or weather file's air follows the 1976 standard
+atmosphere shifted to pass through its top level above it
+(:meth:`dispersion.atmosphere.Atmosphere.from_sounding`).
 The warnings say so in words, naming the file.
 """
 
@@ -33,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dispersion import wind as wind_mod
+from dispersion import weather as weather_mod, wind as wind_mod
 
 __all__ = [
     "MAX_STATION_DISTANCE_KM",
@@ -72,11 +76,17 @@ DEFAULT_TOP_M = 3000.0
 MAX_TOP_M = 30000.0
 
 
-def description(site, wind_file=None) -> str:
-    """One line saying what wind a site (or a ``--wind`` file) gives, turbulence included."""
+def description(site, wind_file=None, wind_time=None) -> str:
+    """One line saying what wind a site (or a ``--wind`` file) gives, turbulence included;
+    ``wind_time`` (ISO UTC) is the instant flown from a weather file."""
     w = site.wind
-    if wind_file is not None:
+    if wind_file is not None and weather_mod.is_weather_file(wind_file):
+        text = f"weather file {Path(wind_file).name}" + (f" at {wind_time}" if wind_time else "")
+    elif wind_file is not None:
         text = f"from file {Path(wind_file).name}"
+    elif w.model == "reanalysis":
+        when = wind_time or w.time
+        text = f"weather file {w.file.name}" + (f" at {when}" if when else "")
     elif w.model == "constant":
         text = f"constant {w.speed_mps:g} m/s from {w.from_deg:g} deg"
     elif w.model == "power_law":
@@ -166,7 +176,8 @@ def _station(sounding) -> dict:
 
 
 def _what(block) -> str:
-    return "sounding" if block["kind"] == "sounding" else "wind profile"
+    return {"sounding": "sounding", "reanalysis": "weather profile"}.get(
+        block["kind"], "wind profile")
 
 
 def coverage_warning(wind_block: dict, apogee_agl_m) -> str | None:
@@ -198,7 +209,8 @@ def coverage_warning(wind_block: dict, apogee_agl_m) -> str | None:
         i = above[0]
         held = f", {prof['speed_mps'][i]:.1f} m/s from {prof['from_deg'][i]:.0f} deg"
     air = ("; the air above its highest temperature level follows the 1976 standard atmosphere "
-           "shifted to match that level" if wind_block.get("kind") == "sounding" else "")
+           "shifted to match that level"
+           if wind_block.get("kind") in ("sounding", "reanalysis") else "")
     if top < 0.0:
         return (f"{name}: the {what}'s wind data lie wholly below the pad (its highest wind "
                 f"level is {-top:.0f} m below it): the whole flight is flown in that level's "
@@ -210,21 +222,22 @@ def coverage_warning(wind_block: dict, apogee_agl_m) -> str | None:
             f"level's value{held}{air}")
 
 
-def _unpack(inputs, env, wind_file):
+def _unpack(inputs, env, wind_file, wind_time):
     if isinstance(inputs, tuple):
-        return inputs
+        return (tuple(inputs) + (None,))[:4]
     if hasattr(inputs, "env"):
-        return inputs.site, inputs.env, inputs.wind_file
-    return inputs, env, wind_file
+        return inputs.site, inputs.env, inputs.wind_file, getattr(inputs, "wind_time", None)
+    return inputs, env, wind_file, wind_time
 
 
-def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None) -> dict:
+def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=None) -> dict:
     """The manifest's ``wind`` block: source, station or header, the profile flown, warnings.
 
     Parameters
     ----------
-    inputs : dispersion.runner.Inputs, or tuple (site, env, wind_file), or SiteConfig
-        What the run flies; with a SiteConfig, give ``env`` (and ``wind_file``) too.
+    inputs : dispersion.runner.Inputs, or tuple (site, env, wind_file[, wind_time]), or SiteConfig
+        What the run flies; with a SiteConfig, give ``env`` (and ``wind_file``, ``wind_time``)
+        too.
     apogee_agl_m : float or None
         The nominal apogee above the pad: the profile table reaches 1.25 times it, and the
         coverage warning checks it (None: no check). [m]
@@ -243,28 +256,39 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None) -> dict:
     or that stop below the apogee or below the pad (:func:`coverage_warning`); a CSV profile
     whose first height equals the site's elevation (its heights are AGL; MSL given?). Missing
     station facts give no warning and no error. A sounding file is read again here for its
-    station facts (the environment keeps only its levels).
+    station facts (the environment keeps only its levels), and a weather file
+    (:mod:`dispersion.weather`) for its grid points, time steps and variables: ``weather`` is
+    :meth:`dispersion.weather.Profile.record`.
     """
-    site, env, wind_file = _unpack(inputs, env, wind_file)
+    site, env, wind_file, wind_time = _unpack(inputs, env, wind_file, wind_time)
     w = site.wind
     if wind_file is not None:
         source, path = "file", Path(wind_file)
-        kind = "profile" if path.suffix.lower() == ".csv" else "sounding"
+        kind = ("profile" if path.suffix.lower() == ".csv" else
+                "reanalysis" if weather_mod.is_weather_file(path) else "sounding")
     else:
         source, kind = "site", w.model
-        path = {"profile": w.profile, "sounding": site.atmosphere.sounding}.get(kind)
+        path = {"profile": w.profile, "sounding": site.atmosphere.sounding,
+                "reanalysis": w.file}.get(kind)
+        if kind == "reanalysis" and wind_time is None:
+            wind_time = w.time
     sha = hashlib.sha256(path.read_bytes()).hexdigest() if path is not None else None
-    station = header = top = bottom = None
-    if kind in ("profile", "sounding"):
+    station = header = top = bottom = weather = None
+    if kind in ("profile", "sounding", "reanalysis"):
         nodes = env.wind.altitude_agl_m
         top, bottom = float(nodes[-1]), float(nodes[0])
     if kind == "profile":
         header = env.wind.header
     elif kind == "sounding":
         station = _station(wind_mod.load_wyoming(path))
-    block = {"description": description(site, wind_file), "source": source, "kind": kind,
-             "path": str(path) if path is not None else None, "sha256": sha,
-             "station": station, "header": header, "top_agl_m": top, "bottom_agl_m": bottom,
+    elif kind == "reanalysis":
+        weather = weather_mod.read_profile(path, site.latitude_deg, site.longitude_deg,
+                                           site.elevation_m, wind_time).record()
+        wind_time = weather["time"]  # the file's one step when no time was given
+    block = {"description": description(site, wind_file, wind_time), "source": source,
+             "kind": kind, "path": str(path) if path is not None else None, "sha256": sha,
+             "station": station, "weather": weather, "header": header, "top_agl_m": top,
+             "bottom_agl_m": bottom,
              "profile": _profile(env, _sample_heights(apogee_agl_m, top)), "warnings": []}
 
     warnings = block["warnings"]
@@ -296,7 +320,31 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None) -> dict:
     top_warning = coverage_warning(block, apogee_agl_m)
     if top_warning is not None:
         warnings.append(top_warning)
+    if weather is not None:
+        block["description"] += _grid_text(weather)
     return block
+
+
+def _grid_text(weather) -> str:
+    """``, 39.3897 N 8.2890 W from the grid points 39.25-39.5 N, 8.25-8.5 W (bilinear)``."""
+    pts = weather["grid_points"]
+    la = sorted({p["latitude_deg"] for p in pts})
+    lo = sorted({p["longitude_deg"] for p in pts})
+
+    def span(values, pos, neg):
+        if values[0] < 0 <= values[-1]:  # straddles the equator or the meridian
+            return " to ".join(f"{abs(v):g} {pos if v >= 0 else neg}" for v in values)
+        hemi = pos if values[0] >= 0 else neg
+        text = "-".join(f"{abs(v):g}" for v in (values if values[0] >= 0 else values[::-1]))
+        return f"{text} {hemi}"
+
+    return (f", {_latlon_fine(weather['latitude_deg'], weather['longitude_deg'])} from the grid "
+            f"points {span(la, 'N', 'S')}, {span(lo, 'E', 'W')} (bilinear)")
+
+
+def _latlon_fine(lat, lon):
+    lon = lon - 360.0 if lon > 180.0 else lon
+    return f"{abs(lat):.4f} {'N' if lat >= 0 else 'S'} {abs(lon):.4f} {'E' if lon >= 0 else 'W'}"
 
 
 def print_warnings(warnings, file=None) -> None:

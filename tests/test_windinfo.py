@@ -22,8 +22,8 @@ AKSARAY = ROOT / "sites" / "aksaray.toml"
 ROCKET = ROOT / "configs" / "thesis-rocket.toml"
 ANKARA = (39.95, 32.88)  # the station block of SOUNDING
 
-SCHEMA = {"description", "source", "kind", "path", "sha256", "station", "header", "top_agl_m",
-          "bottom_agl_m", "profile", "warnings"}
+SCHEMA = {"description", "source", "kind", "path", "sha256", "station", "weather", "header",
+          "top_agl_m", "bottom_agl_m", "profile", "warnings"}
 STATION = {"id", "number", "name", "latitude_deg", "longitude_deg", "elevation_m", "time"}
 PROFILE = {"height_agl_m", "speed_mps", "from_deg", "temperature_k", "pressure_pa"}
 
