@@ -727,15 +727,35 @@ def _rocket_html(run_dir, manifest, rcfg):
     return _facts_table(rows)
 
 
-def _launch_html(site):
+def _launch_html(site, aim=None):
     launch = site.get("launch") or {}
     if not launch:
         return f"<p>Launch rail: {NOT_RECORDED}.</p>"
-    return _facts_table([
+    rows = [
         ("Rail length", _g(launch.get("rail_length_m"), "m")),
         ("Rail elevation", f"{_g(launch.get('elevation_deg'), 'deg')} from horizontal"),
         ("Rail azimuth", f"{_g(launch.get('azimuth_deg'), 'deg')} clockwise from true north"),
-    ])
+    ]
+    if isinstance(aim, dict):
+        rows.append(("Rail aimed", _aim_text(aim)))
+    return _facts_table(rows)
+
+
+def _aim_text(aim):
+    """What ``dispersion aim --run`` recorded: the aimed setting and what it was aimed from."""
+    bw = aim.get("ballistic_wind") or {}
+    wind = (f"; ballistic wind {_g(bw.get('speed_mps'), 'm/s')} from {_g(bw.get('from_deg'), 'deg')}"
+            if bw.get("well_defined") else "")
+    limit = "within" if aim.get("within_limits") else "<span class='warn'>NOT within</span>"
+    source = _e(aim.get("site_path")) + (f" with the wind file {_e(aim.get('wind_file'))}"
+                                         if aim.get("wind_file") else "")
+    return (f"by <code>dispersion aim</code> from {source}: elevation "
+            f"{_g(aim.get('elevation_deg'), 'deg')} (the site's {_g(aim.get('site_elevation_deg'), 'deg')}), "
+            f"azimuth {_g(aim.get('azimuth_deg'), 'deg')} (the site's {_g(aim.get('site_azimuth_deg'), 'deg')}), "
+            f"to put the nominal {_e(aim.get('scenario'))} impact on {_e(aim.get('target'))} "
+            f"({_g(aim.get('target_east_m'), 'm')} E, {_g(aim.get('target_north_m'), 'm')} N; "
+            f"predicted miss {_g(aim.get('miss_m'), 'm')}){wind}; tilt "
+            f"{_g(aim.get('tilt_deg'), 'deg')}, {limit} the {_g(aim.get('max_tilt_deg'), 'deg')} limit")
 
 
 def _recovery_html(rcfg):
@@ -1113,7 +1133,8 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
     # ---- inputs: everything the officer needs to check without opening a file
     parts.append("<h2>Inputs</h2>")
     parts.append("<h3>Rocket and motor</h3>" + _rocket_html(run_dir, manifest, rcfg))
-    parts.append("<h3>Launch rail and parachutes</h3>" + _launch_html(site) + _recovery_html(rcfg))
+    parts.append("<h3>Launch rail and parachutes</h3>" + _launch_html(site, manifest.get("aim"))
+                 + _recovery_html(rcfg))
     parts.append("<h3>Uncertainties</h3>" + _uncertainty_html(manifest, rcfg, site))
     parts.append("<h3>Range boundary</h3>" + _boundary_html(site))
     parts.append("<h3>Wind flown</h3>" + _wind_html(manifest, site, summary, figs))
