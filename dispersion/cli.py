@@ -60,6 +60,11 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--backend", default="loky", help="loky (local processes) | dask")
     r.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
     r.add_argument("--no-report", action="store_true", help="skip report.html and KML/GeoJSON")
+    r.add_argument("--until-decided", action="store_true", help="stop once go / no-go against "
+                   "--max-outside is settled at 95%% confidence (an anytime-valid confidence "
+                   "sequence), or at -n rockets")
+    r.add_argument("--max-outside", type=float, default=1e-3, help="with --until-decided: the "
+                   "threshold on P(outside) (default 1e-3)")
 
     f = sub.add_parser("fly", help="one nominal flight: event table and trajectory")
     f.add_argument("rocket", nargs="?")
@@ -138,11 +143,12 @@ def _cmd_run(args) -> int:
                          chunk_size=args.chunk_size, out_dir=args.out, run_id=args.run_id,
                          resume=args.resume, sampler=args.sampler, wind_file=args.wind,
                          backend=args.backend, scheduler=args.scheduler,
-                         report=not args.no_report, wind_time=args.wind_time)
+                         report=not args.no_report, wind_time=args.wind_time,
+                         until_decided=args.until_decided, max_outside=args.max_outside)
     wall = time.perf_counter() - t0
     summary = stats.read_summary(run_dir)
     print(stats.format_summary(summary))
-    code, lines = stats.verdict(summary)
+    code, lines = stats.verdict(summary, args.max_outside)
     print(lines[0] if code != 2 else "no range boundary: no go / no-go verdict")
     session = json.loads((run_dir / "manifest.json").read_text()).get("sessions", [{}])[-1]
     print(_wall_time_line(wall, session, resumed=args.resume, report=not args.no_report))

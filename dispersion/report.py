@@ -489,7 +489,15 @@ def _scenario_html(s, blk, figs, max_outside, has_boundary=True):
         f"<td>{_num(d['max'])}</td></tr></table>"
     )
     out.append("</div><div>")
-    if o:
+    if o and o.get("upper_anytime") is not None:  # run --until-decided: the valid bound
+        flag = " class='warn'" if o["upper_anytime"] > max_outside else ""
+        out.append(
+            "<table><tr><th class='l'>outside range</th><th>count</th><th>of</th><th>probability</th>"
+            "<th>anytime-valid upper bound</th><th>fixed-N 95 % bound (not valid after stopping)</th></tr>"
+            f"<tr><td class='l'>landings</td><td>{o['count']:,}</td><td>{o['n']:,}</td><td>{o['probability']:.2e}</td>"
+            f"<td{flag}>{o['upper_anytime']:.2e}</td><td>{o['upper_95']:.2e}</td></tr></table>"
+        )
+    elif o:
         flag = " class='warn'" if o["upper_95"] > max_outside else ""
         out.append(
             "<table><tr><th class='l'>outside range</th><th>count</th><th>of</th><th>probability</th><th>95 % upper bound</th></tr>"
@@ -725,6 +733,15 @@ def _rocket_html(run_dir, manifest, rcfg):
                                       f"average thrust {it / m.burn_time_s:,.0f} N, peak {float(m.thrust_n.max()):,.0f} N; "
                                       f"propellant {prop}{loaded}"))
     return _facts_table(rows)
+
+
+def _until_decided_html(rule):
+    """``run --until-decided``: how many rockets were needed, why it stopped, and the method."""
+    return (f"<code>--until-decided</code> against P(outside) &le; {_g(rule.get('max_outside'))}: "
+            f"{_e(rule.get('stopped') or 'not finished')}. Bound: {_e(rule.get('method'))} "
+            f"(Robbins 1970; Howard et al. 2021), at {_g(100 * (1 - rule.get('alpha', 0.05)))} % "
+            f"confidence over every N at once, so it stays valid when the run stops once decided; "
+            f"a Clopper-Pearson bound recomputed after every chunk would not.")
 
 
 def _launch_html(site, aim=None):
@@ -1128,6 +1145,8 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
         ("Version", f"dispersion {_e(manifest.get('version'))} (report by {_e(__version__)})"),
         ("Created (UTC)", _e(manifest.get("created"))),
         ("Wall time", _wall_time_html(manifest)),
+        *([("Stopping rule", _until_decided_html(manifest["until_decided"]))]
+          if manifest.get("until_decided") else []),
     ]))
 
     # ---- inputs: everything the officer needs to check without opening a file

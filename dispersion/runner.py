@@ -43,7 +43,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from dispersion import __version__, config, flight, sampling, stats
+from dispersion import __version__, config, flight, sampling, sequential, stats
 from dispersion.errors import ConfigError
 
 RUN_ID = re.compile(r"^[A-Za-z0-9_.\-]+$")
@@ -544,7 +544,8 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         jobs: int = 1, chunk_size: int | None = None, out_dir="results",
         run_id: str | None = None, resume: bool = False, sampler: str | None = None,
         wind_file=None, backend: str = "loky", scheduler: str | None = None, report: bool = True,
-        progress: bool | None = None, wind_time: str | None = None) -> Path:
+        progress: bool | None = None, wind_time: str | None = None,
+        until_decided: bool = False, max_outside: float = 1e-3) -> Path:
     """Fly a Monte Carlo run and write ``out_dir/<run_id>/`` (SPEC 3.4). Returns the run dir.
 
     ``n``, ``chunk_size``, ``sampler`` default to 5000, 4000 and ``random``; when resuming, what
@@ -625,6 +626,8 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
                               f"or choose another --run-id")
         entropy = seed if seed is not None else int(np.random.SeedSequence().entropy)
         manifest = new_manifest(inputs, run_id, entropy, sampler, n, chunk_size)
+        if until_decided:
+            manifest["until_decided"] = stopping_rule(inputs, n, max_outside)
         try:
             (run_dir / "samples").mkdir(parents=True)
         except FileExistsError:
@@ -662,7 +665,11 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
                    disable=not progress, desc=run_id, leave=False)
         retried = []
         try:
-            if todo:
+            if manifest.get("until_decided"):
+                retried = _fly_until_decided(inputs, run_dir, run_id, entropy, sampler,
+                                             chunk_size, todo, jobs, backend, scheduler,
+                                             manifest, manifest_path, bar, t0, wall_before)
+            elif todo:
                 retried = _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size,
                                       todo, jobs, backend, scheduler, manifest, manifest_path,
                                       bar, t0, wall_before)
@@ -670,7 +677,8 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
             bar.close()
         manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
         manifest.setdefault("sessions", []).append(
-            {"rockets": sum(c["rows"] for c in todo),
+            {"rockets": sum(c["rows"] for c in todo  # flown now and kept (until decided)
+                            if c["status"] == "done" and c in manifest["chunks"]),
              "flight_wall_time_s": round(time.perf_counter() - t0, 3),
              "retried_chunks": retried})
         manifest["complete"] = True
@@ -725,6 +733,95 @@ def _chunks_to_fly(manifest: dict, samples: Path) -> list[dict]:
         chunk["status"] = "pending"
         todo.append(chunk)
     return todo
+
+
+def stopping_rule(inputs: Inputs, n: int, max_outside: float) -> dict:
+    """``manifest["until_decided"]`` of a new ``run --until-decided`` (issue 11)."""
+    if not inputs.site.boundary_deg:
+        raise ConfigError(f"{inputs.site.path}: --until-decided needs a range boundary "
+                          f"([range] boundary_deg) to decide go / no-go against")
+    if not 0.0 < max_outside < 1.0:
+        raise ConfigError(f"--max-outside: must be in (0, 1) with --until-decided, got "
+                          f"{max_outside!r}")
+    return {"max_outside": max_outside, "alpha": sequential.ALPHA, "max_rockets": n,
+            "method": sequential.METHOD, "decision": None, "rockets": 0, "stopped": None}
+
+
+def _chunk_outside(inputs: Inputs, samples: Path, chunk: dict) -> dict:
+    """Per scenario, the chunk's rockets that count as outside in the verdict: landed outside
+    the boundary, or no ok landing (as ``stats.verdict`` counts them). Cached in the chunk."""
+    if "outside" not in chunk:
+        from dispersion import boundary as range_boundary
+
+        poly = range_boundary.polygon(stats.boundary_enu(config.to_dict(inputs.site)))
+        cols = [f"landing_{s}_{q}" for s in inputs.vehicle.scenarios
+                for q in ("east_m", "north_m", "status")]
+        table = pq.read_table(samples / chunk["file"], columns=cols)
+        counts = {}
+        for s in inputs.vehicle.scenarios:
+            east = table[f"landing_{s}_east_m"].to_numpy(zero_copy_only=False)
+            north = table[f"landing_{s}_north_m"].to_numpy(zero_copy_only=False)
+            ok = np.asarray(table[f"landing_{s}_status"].to_pylist()) == "ok"
+            inside = ok & range_boundary.contains(poly, east, north)
+            counts[s] = int(east.size - inside.sum())
+        chunk["outside"] = counts
+    return chunk["outside"]
+
+
+def _prefix_decision(inputs: Inputs, samples: Path, manifest: dict):
+    """The first prefix of chunks (0..j, in index order, all done) whose counts settle the
+    verdict: (j, "go" | "no-go"), or (None, None). In index order, so where a run stops does
+    not depend on which worker finished first (--jobs, backend)."""
+    rule = manifest["until_decided"]
+    k = {s: 0 for s in inputs.vehicle.scenarios}
+    n = 0
+    for chunk in sorted(manifest["chunks"], key=lambda c: c["index"]):
+        if chunk["status"] != "done":
+            break
+        for s, v in _chunk_outside(inputs, samples, chunk).items():
+            k[s] += v
+        n += chunk["rows"]
+        decision = sequential.decide(list(k.values()), [n] * len(k), rule["max_outside"],
+                                     rule["alpha"])
+        if decision is not None:
+            return chunk["index"], decision
+    return None, None
+
+
+def _fly_until_decided(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs,
+                       backend, scheduler, manifest, manifest_path, bar, t0, wall_before):
+    """``run --until-decided``: fly the pending chunks in waves of ``jobs``, in index order,
+    until a prefix of done chunks settles go / no-go (sequential.decide) or none is left. The
+    chunks after the deciding one are dropped (their parts deleted), so that the run's content
+    is the same for any --jobs and backend. Returns the retried chunks."""
+    samples = Path(run_dir) / "samples"
+    rule = manifest["until_decided"]
+    pending = sorted(todo, key=lambda c: c["index"])
+    retried = []
+    while True:
+        last, decision = _prefix_decision(inputs, samples, manifest)
+        if decision is not None or not pending:
+            break
+        wave, pending = pending[:max(1, jobs)], pending[max(1, jobs):]
+        retried += _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, wave,
+                               jobs, backend, scheduler, manifest, manifest_path, bar, t0,
+                               wall_before)
+    if decision is not None:
+        dropped = [c for c in manifest["chunks"] if c["index"] > last]
+        for chunk in dropped:
+            (samples / chunk["file"]).unlink(missing_ok=True)
+        manifest["chunks"] = [c for c in manifest["chunks"] if c["index"] <= last]
+        manifest["samples"] = sum(c["rows"] for c in manifest["chunks"])
+        rule["stopped"] = (f"settled {decision.upper()} after {manifest['samples']:,} rockets "
+                           f"at {100 * (1 - rule['alpha']):g} % confidence (anytime-valid); "
+                           f"{rule['max_rockets']:,} at most")
+    else:
+        rule["stopped"] = (f"not settled after all {manifest['samples']:,} rockets (-n): "
+                           f"P(outside) is not shown below {rule['max_outside']:g}, NO-GO; "
+                           f"a larger -n may settle it")
+    rule.update(decision=decision, rockets=manifest["samples"])
+    print(f"dispersion: note: --until-decided: {rule['stopped']}", file=sys.stderr)
+    return retried
 
 
 def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs, backend,

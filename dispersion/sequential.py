@@ -35,6 +35,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import betaln
 
+#: Error probability of a decision (95 % confidence). [-]
+ALPHA = 0.05
+#: How the bound is made, for the manifest and the report.
+METHOD = ("confidence sequence: Robbins' beta-binomial mixture, Beta(1, (1 - p0) / p0), alpha "
+          "split over the scenarios (Bonferroni); valid under optional stopping")
+
 #: Bisection steps: the bracket [1e-300, k/n] shrinks to 2^-80 of itself, below 1e-20 relative
 #: to any probability that matters here.
 _STEPS = 80

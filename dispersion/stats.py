@@ -685,6 +685,17 @@ def summarize(run_dir):
     if bnd is None:
         notes.append("site has no range boundary (boundary_deg): outside_range not computed")
     warnings = _run_warnings(manifest, apogee)
+    rule = manifest.get("until_decided")
+    if rule:  # the bound the verdict uses after optional stopping (sequential.py)
+        from dispersion import sequential
+
+        for s in scenarios:
+            o = landing[s].get("outside_range")
+            if o:
+                unknown = max(0, rows - o["n"])
+                o["upper_anytime"] = sequential.confidence_sequence(
+                    o["count"] + unknown, o["n"] + unknown, rule["alpha"] / len(scenarios),
+                    rule["max_outside"])[1]
 
     summary = {
         "summary_version": SUMMARY_VERSION,
@@ -715,6 +726,7 @@ def summarize(run_dir):
         "nominal": manifest.get("nominal"),
         "notes": notes,
         "warnings": warnings,
+        "until_decided": manifest.get("until_decided"),
     }
     return _json_clean(summary)
 
@@ -854,17 +866,27 @@ def verdict(summary, max_outside=1e-3):
             failing.append(f"NO-GO {s}: no ok landing in this scenario, nothing to assess")
             continue
         unknown = max(0, (rows if rows is not None else out["n"]) - out["n"])
-        upper = (out["upper_95"] if unknown == 0
-                 else clopper_pearson_upper(out["count"] + unknown, out["n"] + unknown))
+        rule = summary.get("until_decided")
+        if rule:  # a run that may have stopped once decided: the anytime-valid bound
+            from dispersion import sequential
+
+            upper = sequential.confidence_sequence(
+                out["count"] + unknown, out["n"] + unknown,
+                rule["alpha"] / len(summary.get("scenarios") or [s]), rule["max_outside"])[1]
+            kind = "anytime-valid"
+        else:
+            upper = (out["upper_95"] if unknown == 0
+                     else clopper_pearson_upper(out["count"] + unknown, out["n"] + unknown))
+            kind = "95 %"
         line = (
             f"{s}: {out['count']} of {out['n']} landings outside the range "
-            f"(p = {out['probability']:.2e}, 95 % upper bound {upper:.2e}"
+            f"(p = {out['probability']:.2e}, {kind} upper bound {upper:.2e}"
             + (f", counting the {unknown} rockets without a landing as outside" if unknown
                else "")
         )
         if upper > max_outside:
             hint = ""
-            if out["count"] + unknown == 0 and 0 < max_outside < 1:
+            if out["count"] + unknown == 0 and 0 < max_outside < 1 and not rule:
                 # smallest N whose zero-hit bound 1 - 0.05^(1/N) is <= max_outside
                 need = math.ceil(math.log(0.05) / math.log1p(-max_outside))
                 hint = f"; too few rockets to show it: zero outside needs N >= {need}"
@@ -940,8 +962,14 @@ def format_summary(summary):
         )
         o = blk.get("outside_range")
         if o:
-            line += f", outside {o['count']} (p {o['probability']:.2e}, 95 % upper {o['upper_95']:.2e})"
+            line += f", outside {o['count']} (p {o['probability']:.2e}, 95 % upper {o['upper_95']:.2e}"
+            if o.get("upper_anytime") is not None:
+                line += f", anytime-valid upper {o['upper_anytime']:.2e}"
+            line += ")"
         out.append(line)
+    rule = summary.get("until_decided")
+    if rule:
+        out.append(f"until decided: {rule.get('stopped') or 'not finished'}")
     for note in summary.get("notes") or []:
         out.append(f"note: {note}")
     for warning in summary.get("warnings") or []:
