@@ -247,6 +247,9 @@ class AttitudeForces(PointMassForces):
                 return self._frozen(self._point_mass(t, y[:6], rows, area, extras), y)
         v = y[3:6]
         rho, vae, van, vau, vair, mach, thrust, mass, k = self._air(t, y, rows, area)
+        # (what is moot for every row is skipped: the masks when all rows fly free, the
+        # propellant's CG, inertia and jet damping when no motor burns; equal to rounding)
+        every = bool(free.all())
         nb = np.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8])
         be, bn, bu = y[6] / nb, y[7] / nb, y[8] / nb
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -255,9 +258,14 @@ class AttitudeForces(PointMassForces):
         cos_a = be * ue + bn * un + bu * uu
         s0, s1, s2 = self.stability.lookup(mach)
         dry = a["dry_mass_kg"]
-        x_cg, inertia = self.mass_model.at(dry, mass - dry)
-        qa = 0.5 * rho * vair * vair * self.area
-        fn = np.where(free, qa * s0, 0.0)  # q A CN_alpha [N]
+        mm = self.mass_model
+        if mass is not dry and not np.array_equal(mass, dry):
+            x_cg, inertia = mm.at(dry, mass - dry)
+        else:  # no propellant left in any row: the dry CG and inertia
+            x_cg, inertia = mm.dry_cg_m, mm.dry_inertia_kgm2
+        half_rho_v = 0.5 * rho * vair
+        qa = half_rho_v * vair * self.area
+        fn = qa * s0 if every else np.where(free, qa * s0, 0.0)  # q A CN_alpha [N]
         tm = thrust / mass
         fm = fn / mass
         ax = tm * be + fm * (cos_a * be - ue) - k * vae
@@ -266,21 +274,24 @@ class AttitudeForces(PointMassForces):
         ax, ay, az = self._gravity_coriolis_rail(ax, ay, az, y, a, on_rail)
         # moments about the CG [N m], per unit inertia
         restoring = qa * (s1 - x_cg * s0)  # q A CN_alpha (x_cp - x_cg)
-        mdot = self._flow * thrust / a["thrust_scale"]
-        mm = self.mass_model
-        arm, grain = mm.nozzle_m - x_cg, mm.propellant_cg_m - x_cg
-        damping = (0.5 * rho * vair * self.area * (s2 - x_cg * (2.0 * s1 - x_cg * s0))
-                   + mdot * (arm * arm - mm.propellant_k2_m2 - grain * grain))
+        damping = half_rho_v * self.area * (s2 - x_cg * (2.0 * s1 - x_cg * s0))
+        if np.any(thrust):  # jet damping, while some motor burns
+            mdot = self._flow * thrust / a["thrust_scale"]
+            arm, grain = mm.nozzle_m - x_cg, mm.propellant_cg_m - x_cg
+            damping = damping + mdot * (arm * arm - mm.propellant_k2_m2 - grain * grain)
         we, wn, wu = y[9], y[10], y[11]
         wb = we * be + wn * bn + wu * bu
         we, wn, wu = we - wb * be, wn - wb * bn, wu - wb * bu  # no roll
-        ri, di = np.where(free, restoring / inertia, 0.0), np.where(free, damping / inertia, 0.0)
+        ri, di = restoring / inertia, damping / inertia
+        if not every:
+            ri, di = np.where(free, ri, 0.0), np.where(free, di, 0.0)
         dwe = ri * (bn * uu - bu * un) - di * we
         dwn = ri * (bu * ue - be * uu) - di * wn
         dwu = ri * (be * un - bn * ue) - di * wu
-        dbe = np.where(free, wn * bu - wu * bn, 0.0)
-        dbn = np.where(free, wu * be - we * bu, 0.0)
-        dbu = np.where(free, we * bn - wn * be, 0.0)
+        dbe, dbn, dbu = wn * bu - wu * bn, wu * be - we * bu, we * bn - wn * be
+        if not every:
+            dbe, dbn, dbu = (np.where(free, dbe, 0.0), np.where(free, dbn, 0.0),
+                             np.where(free, dbu, 0.0))
         dy = np.stack([v[0], v[1], v[2], ax, ay, az, dbe, dbn, dbu, dwe, dwn, dwu])
         if not extras:
             return dy
