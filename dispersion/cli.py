@@ -1,4 +1,4 @@
-"""Command line: ``dispersion run | fly | stats | report | check | aim`` (SPEC 3.1).
+"""Command line: ``dispersion run | fly | stats | report | check | aim | limits`` (SPEC 3.1).
 
 Exit codes (SPEC 3.1): 0 success; 2 bad input (one line naming the file and key, never a
 traceback), a damaged run included (its part files do not match its manifest); 3 ``check`` no-go;
@@ -41,7 +41,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("rocket", nargs="?", help="rocket TOML (default: the thesis rocket)")
     r.add_argument("site", nargs="?", help="site TOML (default: Hisar range, Aksaray)")
     r.add_argument("-n", type=int, help="number of rockets (default 5000: enough to show "
-                   "P(outside) < 1e-3 at 95%% confidence when none lands outside)")
+                   "P(outside) < 1e-3 at 95%% confidence when none lands outside; with "
+                   "--until-decided the most, default 20000, in chunks of 1000)")
     r.add_argument("--seed", type=int, help="root seed (default: fresh entropy, recorded)")
     r.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     r.add_argument("--chunk-size", type=int, help="rockets per chunk and part file "
@@ -114,6 +115,38 @@ def _parser() -> argparse.ArgumentParser:
     a.add_argument("--out", default="results", help="--run: parent directory of runs")
     a.add_argument("--run-id", help="--run: run id (default: UTC time and a config hash)")
     a.add_argument("--no-report", action="store_true", help="--run: skip the report")
+
+    lm = sub.add_parser("limits", help="launch-commit wind table: P(outside) and ellipse "
+                        "margins per surface wind direction x speed")
+    lm.add_argument("rocket", nargs="?", help="rocket TOML (default: the thesis rocket)")
+    lm.add_argument("site", nargs="?", help="site TOML (default: Hisar range, Aksaray)")
+    lm.add_argument("--directions", default="0:330:30", help="directions the surface wind "
+                    "blows from [deg]: start:stop:step or a comma list (default 0:330:30)")
+    lm.add_argument("--speeds", default="0:12:2", help="surface wind speeds [m/s]: "
+                    "start:stop:step or a comma list (default 0:12:2)")
+    lm.add_argument("-n", type=int, help="rockets per cell (default 5000; with "
+                    "--until-decided the most per cell, default 20000 in chunks of 1000: GO "
+                    "with none outside needs about 6100)")
+    lm.add_argument("--seed", type=int, help="root seed, the same rockets in every cell "
+                    "(default: fresh entropy, recorded)")
+    lm.add_argument("--jobs", type=int, default=1, help="worker processes over the cells "
+                    "(default 1; results do not depend on it)")
+    lm.add_argument("--chunk-size", type=int, help="rockets per chunk (default 4000); with "
+                    "--until-decided a cell is judged after each chunk")
+    lm.add_argument("--sampler", help="random (default) | lhs | sobol")
+    lm.add_argument("--out", default="results", help="parent directory of runs (default "
+                    "results/)")
+    lm.add_argument("--run-id", help="run id (default: limits-, UTC time and a config hash)")
+    lm.add_argument("--resume", action="store_true", help="finish the limits run --run-id: "
+                    "cells already in RUN_DIR/cells/ are not flown again")
+    lm.add_argument("--wind", help="wind file whose shape the cells fly, turned and scaled to "
+                    "each cell's wind at 10 m: CSV profile, Wyoming sounding or NetCDF file")
+    lm.add_argument("--wind-time", help="UTC instant flown from a NetCDF --wind file")
+    lm.add_argument("--until-decided", action="store_true", help="fly each cell until go / "
+                    "no-go is settled at 95%% confidence (anytime-valid), or at -n")
+    lm.add_argument("--max-outside", type=float, default=1e-3, help="largest acceptable 95%% "
+                    "upper bound of P(outside) for GO (default 1e-3)")
+    lm.add_argument("--no-report", action="store_true", help="skip limits.html")
     return p
 
 
@@ -468,6 +501,25 @@ def _cmd_aim(args) -> int:
 
 
 COMMANDS["aim"] = _cmd_aim
+
+
+def _cmd_limits(args) -> int:
+    """``dispersion limits``: the launch-commit wind table (:mod:`dispersion.limits`)."""
+    from dispersion import limits
+
+    run_dir, result = limits.limits(
+        args.rocket, args.site, directions=args.directions, speeds=args.speeds, n=args.n,
+        seed=args.seed, jobs=args.jobs, chunk_size=args.chunk_size, out_dir=args.out,
+        run_id=args.run_id, resume=args.resume, sampler=args.sampler, wind_file=args.wind,
+        wind_time=args.wind_time, until_decided=args.until_decided,
+        max_outside=args.max_outside, report=not args.no_report)
+    print(limits.format_table(result))
+    print(f"results: {run_dir} (limits.json, limits.parquet"
+          + ("" if args.no_report else ", limits.html") + ")")
+    return 0
+
+
+COMMANDS["limits"] = _cmd_limits
 
 
 def _resume_command(run_dir: Path) -> str:

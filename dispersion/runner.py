@@ -49,6 +49,9 @@ from dispersion.errors import ConfigError
 RUN_ID = re.compile(r"^[A-Za-z0-9_.\-]+$")
 PART = "part-{:05d}.parquet"
 DEFAULT_N = 5000
+#: ``--until-decided`` defaults: at most this many rockets, judged after every chunk of this size
+UNTIL_DECIDED_N = 20_000
+UNTIL_DECIDED_CHUNK = 1000
 DEFAULT_CHUNK = 4000  # ~230 MB per worker; per-step overhead is amortised over more rockets
 INPUTS = "inputs"  # the run's copies of its input files
 ATTEMPT = ".attempt-"  # samples/.attempt-NNNNN-<pid>-<uuid>: one per attempt to fly chunk NNNNN
@@ -585,17 +588,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         site_path = site_path or recorded[4]
         wind_file = wind_file or recorded[5]
         wind_time = wind_time or recorded[6]
-    n = DEFAULT_N if n is None else n
-    chunk_size = DEFAULT_CHUNK if chunk_size is None else chunk_size
-    sampler = sampler or "random"
-    if n < 1:
-        raise ConfigError(f"-n: the number of rockets must be at least 1, got {n}")
-    if chunk_size < 1:
-        raise ConfigError(f"--chunk-size: must be at least 1, got {chunk_size}")
-    if jobs < 1:
-        raise ConfigError(f"--jobs: must be at least 1, got {jobs}")
-    if sampler not in sampling.SAMPLERS:
-        raise ConfigError(f"--sampler: {sampler!r} is not one of {', '.join(sampling.SAMPLERS)}")
+    n, chunk_size, sampler = run_sizes(n, chunk_size, sampler, jobs, until_decided)
     if backend not in ("loky", "dask"):
         raise ConfigError(f"--backend: {backend!r} is not one of loky, dask")
     if seed is not None and seed < 0:
@@ -733,6 +726,27 @@ def _chunks_to_fly(manifest: dict, samples: Path) -> list[dict]:
         chunk["status"] = "pending"
         todo.append(chunk)
     return todo
+
+
+def run_sizes(n, chunk_size, sampler, jobs, until_decided=False, what="rockets"):
+    """-n, --chunk-size and --sampler with their defaults, checked (with --jobs); ConfigError
+    naming the flag. ``until_decided``: room to settle (GO at 1e-3 needs 6,100 rockets),
+    judged every 1,000."""
+    if until_decided:
+        n = UNTIL_DECIDED_N if n is None else n
+        chunk_size = UNTIL_DECIDED_CHUNK if chunk_size is None else chunk_size
+    n = DEFAULT_N if n is None else n
+    chunk_size = DEFAULT_CHUNK if chunk_size is None else chunk_size
+    sampler = sampler or "random"
+    if n < 1:
+        raise ConfigError(f"-n: the number of {what} must be at least 1, got {n}")
+    if chunk_size < 1:
+        raise ConfigError(f"--chunk-size: must be at least 1, got {chunk_size}")
+    if jobs < 1:
+        raise ConfigError(f"--jobs: must be at least 1, got {jobs}")
+    if sampler not in sampling.SAMPLERS:
+        raise ConfigError(f"--sampler: {sampler!r} is not one of {', '.join(sampling.SAMPLERS)}")
+    return n, chunk_size, sampler
 
 
 def stopping_rule(inputs: Inputs, n: int, max_outside: float) -> dict:

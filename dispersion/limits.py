@@ -1,0 +1,648 @@
+"""Launch-commit wind limits: P(outside) over a grid of surface wind direction and speed (issue 11).
+
+``dispersion limits`` sweeps the surface wind over directions (where it blows FROM, clockwise
+from north [deg]) and speeds [m/s]. Each cell flies a Monte Carlo of ``n`` rockets in a wind
+shaped as the site's wind model (:func:`cell_wind`) and counts, per scenario, the rockets that
+land outside the range boundary or have no ok landing (as ``dispersion check`` counts them,
+``runner._chunk_outside``). A cell is GO when every scenario's 95 % upper bound on P(outside) is
+at most ``max_outside``; the limit of a direction is the largest speed that is GO *and every
+smaller speed of the grid is GO too* (monotonicity in speed is not assumed: a direction with a
+NO-GO cell below a GO one is limited below the NO-GO cell).
+
+Common random numbers (Law & Kelton, *Simulation Modeling and Analysis*, 5th ed., sec. 11.2):
+every cell flies the same rockets, chunk k drawn from the k-th child of the one root
+``SeedSequence`` (``runner.draw_chunk``, the same draws as ``dispersion run`` with that seed
+and chunk size), so that the differences between cells are the wind's alone. At speed 0 every
+direction flies the very same flights.
+
+Bounds: with a fixed ``n``, the one-sided 95 % Clopper-Pearson bound (``bound =
+"clopper-pearson"``). With ``until_decided`` a cell flies chunk after chunk until
+:func:`dispersion.sequential.decide` settles it, or ``n`` is reached, and ``upper_95`` is the
+anytime-valid confidence-sequence bound at alpha / (number of scenarios) (``bound =
+"anytime-valid"``), valid under that optional stopping.
+
+Margins: ``margin_99_m`` is the signed distance from the scenario's 99 % containment ellipse
+(``stats.ellipse_block``, the same ellipse as ``summary.json``) to the boundary
+(``boundary.ellipse_margin_m``; negative when it crosses it).
+
+Resources: cells are flown one after another (or one per worker with ``jobs``), each chunk by
+chunk; only one cell's landing points (n x 2 per scenario) are held at a time, so memory does not
+grow with the number of cells. Each finished cell is written to ``RUN_DIR/cells/cell-DDD-SS.json``
+atomically; ``resume`` skips those. Results do not depend on ``jobs``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import hashlib
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from dispersion import __version__, config, flight, runner, sequential, stats
+from dispersion import boundary as range_boundary
+from dispersion import wind as wind_mod
+from dispersion.errors import ConfigError
+
+DEFAULT_DIRECTIONS = "0:330:30"  # [deg]
+DEFAULT_SPEEDS = "0:12:2"  # [m/s]
+MAX_CELLS = 10000
+REFERENCE_HEIGHT_M = 10.0  # surface wind of a profile or file: its wind at 10 m AGL (WMO)
+CELL_KEYS = ("direction_deg", "speed_mps", "scenario", "n", "outside_count", "probability",
+             "upper_95", "go", "margin_99_m", "center_east_m", "center_north_m")
+UNITS = {"direction_deg": "deg", "speed_mps": "m/s", "scenario": "1", "n": "1",
+         "outside_count": "1", "probability": "1", "upper_95": "1", "go": "1",
+         "margin_99_m": "m", "center_east_m": "m", "center_north_m": "m"}
+
+
+# ---------------------------------------------------------------------------------------------
+# the grid
+
+
+def parse_grid(text: str, flag: str, *, directions: bool) -> list[float]:
+    """A grid flag: ``start:stop:step`` (stop included) or a comma list, e.g. ``0:330:30``.
+
+    Directions must lie in [0, 360) [deg], speeds be >= 0 [m/s]; values are sorted and unique.
+    ConfigError naming the flag otherwise.
+    """
+    text = str(text).strip()
+    try:
+        parts = [float(p) for p in text.split(":")] if ":" in text else None
+        values = None if parts else [float(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        raise ConfigError(f"{flag}: {text!r} is not start:stop:step or a comma list of "
+                          f"numbers") from None
+    if parts is not None:
+        if len(parts) != 3:
+            raise ConfigError(f"{flag}: {text!r} is not start:stop:step")
+        start, stop, step = parts
+        if not (math.isfinite(start) and math.isfinite(stop) and step > 0 and stop >= start):
+            raise ConfigError(f"{flag}: {text!r}: need start <= stop and step > 0")
+        count = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if count > MAX_CELLS:
+            raise ConfigError(f"{flag}: {text!r} gives {count} values, at most {MAX_CELLS}")
+        values = [round(start + i * step, 9) for i in range(count)]
+    if not values:
+        raise ConfigError(f"{flag}: {text!r} gives no value")
+    for v in values:
+        if not math.isfinite(v):
+            raise ConfigError(f"{flag}: {v!r} is not a finite number")
+        if directions and not 0.0 <= v < 360.0:
+            raise ConfigError(f"{flag}: direction {v:g} deg is outside [0, 360)")
+        if not directions and v < 0.0:
+            raise ConfigError(f"{flag}: speed {v:g} m/s is negative")
+    return sorted(set(values))
+
+
+def _key(x: float) -> str:
+    """A grid value as text: ``30``, ``22.5`` (JSON keys, table headings)."""
+    return f"{x:g}"
+
+
+def cell_name(direction_deg: float, speed_mps: float) -> str:
+    """``cell-DDD-SS`` (``030-04``; a fractional value keeps its decimals, ``022.5-02.5``)."""
+    def pad(x, w):
+        return f"{int(x):0{w}d}" if float(x).is_integer() else f"{x:0{w + 2}g}"
+    return f"cell-{pad(direction_deg, 3)}-{pad(speed_mps, 2)}"
+
+
+def cell_wind(inputs: runner.Inputs, direction_deg: float, speed_mps: float):
+    """The wind profile of one cell: the site's wind model with its surface wind set.
+
+    - ``constant``: a constant wind of ``speed_mps`` from ``direction_deg``;
+    - ``power_law``: the site's law (reference height, exponent) with ``speed_mps`` at the
+      reference height, from ``direction_deg``;
+    - a profile, sounding, weather file or ``--wind`` file: the flown profile turned so that its
+      wind at 10 m AGL blows from ``direction_deg`` and scaled so that its speed there is
+      ``speed_mps`` (``wind.perturb``: every level turned by the same angle and scaled by the
+      same factor, keeping the shape and the veer of the profile).
+
+    Returns
+    -------
+    wind.WindProfile
+    """
+    w = inputs.site.wind
+    if inputs.wind_file is None and w.model == "constant":
+        return wind_mod.constant(speed_mps, direction_deg)
+    if inputs.wind_file is None and w.model == "power_law":
+        return wind_mod.power_law(speed_mps, w.reference_height_m, w.exponent, direction_deg)
+    base = inputs.env.wind
+    e0, n0 = base.east_north(REFERENCE_HEIGHT_M)
+    ref_speed, ref_from = wind_mod.speed_from(e0, n0)
+    ref_speed, ref_from = float(ref_speed), float(ref_from)
+    if not ref_speed > 1e-6:
+        raise ConfigError(f"{base.source}: the wind profile is calm at {REFERENCE_HEIGHT_M:g} m "
+                          f"AGL, so it cannot be turned and scaled to a surface wind for "
+                          f"`dispersion limits`")
+    east, north = wind_mod.perturb(base.east_mps, base.north_mps, speed_mps / ref_speed,
+                                   direction_deg - ref_from)
+    return wind_mod.WindProfile(base.altitude_agl_m, east, north,
+                                source=f"{base.source}, turned and scaled to {speed_mps:g} m/s "
+                                       f"from {direction_deg:g} deg at {REFERENCE_HEIGHT_M:g} m")
+
+
+def wind_shape(inputs: runner.Inputs) -> str:
+    """One line: how the cells' winds are shaped."""
+    w = inputs.site.wind
+    if inputs.wind_file is None and w.model == "constant":
+        return "constant wind at every height"
+    if inputs.wind_file is None and w.model == "power_law":
+        return (f"power law, exponent {w.exponent:g}, speed given at "
+                f"{w.reference_height_m:g} m AGL")
+    return (f"{inputs.env.wind.source}: turned and scaled so that its wind at "
+            f"{REFERENCE_HEIGHT_M:g} m AGL is the cell's")
+
+
+# ---------------------------------------------------------------------------------------------
+# one cell
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """What every cell flies: the same for all cells (and checked on resume)."""
+
+    entropy: int
+    n: int
+    chunk_size: int
+    sampler: str
+    max_outside: float
+    until_decided: bool
+    alpha: float = sequential.ALPHA
+
+
+def _chunks(n: int, chunk_size: int):
+    for k in range(-(-n // chunk_size)):
+        yield k, min(chunk_size, n - k * chunk_size)
+
+
+def fly_cell(inputs: runner.Inputs, plan: Plan, direction_deg: float, speed_mps: float) -> dict:
+    """Fly one cell and return its record (``cells/cell-DDD-SS.json``).
+
+    Returns
+    -------
+    dict
+        ``direction_deg``, ``speed_mps``, ``n`` (rockets flown), ``decision`` (with
+        ``until_decided``: "go", "no-go" or None when not settled at ``n``), ``go`` (bool),
+        ``scenarios``: per scenario ``n``, ``outside_count``, ``probability``, ``upper_95``,
+        ``go``, ``margin_99_m`` (None without an ok landing), ``center_east_m``,
+        ``center_north_m`` (mean ok landing [m]).
+    """
+    env = dataclasses.replace(inputs.env, wind=cell_wind(inputs, direction_deg, speed_mps))
+    site_cfg = config.to_dict(inputs.site)
+    poly = range_boundary.polygon(stats.boundary_enu(site_cfg))
+    scenarios = list(inputs.vehicle.scenarios)
+    outside = dict.fromkeys(scenarios, 0)
+    points = {s: [] for s in scenarios}
+    n = 0
+    decision = None
+    for k, rows in _chunks(plan.n, plan.chunk_size):
+        params, turbulence = runner.draw_chunk(inputs, plan.entropy, k, rows, plan.sampler)
+        res = flight.fly(inputs.vehicle, env, params, turbulence, n=rows)
+        ascent_ok = res.status_names() == "ok"
+        for s in scenarios:
+            east = np.asarray(res.columns[f"landing_{s}_east_m"], dtype=float)
+            north = np.asarray(res.columns[f"landing_{s}_north_m"], dtype=float)
+            ok = res.status_names(s) == "ok"
+            inside = ok & range_boundary.contains(poly, east, north)
+            outside[s] += int(rows - inside.sum())
+            keep = ok & ascent_ok & np.isfinite(east) & np.isfinite(north)
+            points[s].append(np.column_stack([east[keep], north[keep]]))
+        n += rows
+        if plan.until_decided:
+            decision = sequential.decide([outside[s] for s in scenarios], [n] * len(scenarios),
+                                         plan.max_outside, plan.alpha)
+            if decision is not None:
+                break
+    blocks = {}
+    for s in scenarios:
+        xy = np.concatenate(points[s]) if points[s] else np.zeros((0, 2))
+        k = outside[s]
+        if plan.until_decided:
+            upper = float(sequential.confidence_sequence(k, n, plan.alpha / len(scenarios),
+                                                         plan.max_outside)[1])
+            go = upper < plan.max_outside
+        else:
+            upper = stats.clopper_pearson_upper(k, n)
+            go = upper <= plan.max_outside
+        blocks[s] = {"n": n, "outside_count": k, "probability": k / n, "upper_95": upper,
+                     "go": bool(go), **_ellipse_margin(xy, poly, site_cfg)}
+    go = all(b["go"] for b in blocks.values())
+    return {"direction_deg": float(direction_deg), "speed_mps": float(speed_mps), "n": n,
+            "decision": decision, "go": go, "scenarios": blocks}
+
+
+def _ellipse_margin(xy: np.ndarray, poly, site_cfg: dict) -> dict:
+    """Mean ok landing [m] and the 99 % containment ellipse's margin to the boundary [m] (None
+    without an ok landing); the ellipse as ``stats.summarize`` builds it."""
+    if xy.shape[0] == 0:
+        return {"margin_99_m": None, "center_east_m": None, "center_north_m": None}
+    mo = stats._Moments(2)
+    mo.add(xy)
+    lam, vec = stats._principal_axes(mo.cov())
+    d2 = stats._mahalanobis2(xy[:, 0], xy[:, 1], mo.mean, lam, vec)
+    blk = stats.ellipse_block(mo, d2, site_cfg)
+    e99 = next(e for e in blk["ellipses"] if e["p"] == 0.99)
+    margin = range_boundary.ellipse_margin_m(poly, e99["center_east_m"], e99["center_north_m"],
+                                             e99["semi_major_m"], e99["semi_minor_m"],
+                                             e99["orientation_deg"])
+    return {"margin_99_m": float(margin), "center_east_m": blk["center_east_m"],
+            "center_north_m": blk["center_north_m"]}
+
+
+# ---------------------------------------------------------------------------------------------
+# the table
+
+
+def max_go_speeds(cells: list[dict], directions, speeds) -> dict[str, float | None]:
+    """Per direction (key ``"30"``): the largest speed S of the grid such that S and every
+    smaller speed of the grid are GO in every scenario; None when the smallest speed is NO-GO.
+
+    ``cells`` are cell records (:func:`fly_cell`) with ``direction_deg``, ``speed_mps``, ``go``.
+    Monotonicity in speed is not assumed: a NO-GO cell caps the limit below it even if a faster
+    cell is GO again.
+    """
+    go = {(c["direction_deg"], c["speed_mps"]): c["go"] for c in cells}
+    out = {}
+    for d in directions:
+        limit = None
+        for s in sorted(speeds):
+            if not go.get((d, s), False):
+                break
+            limit = s
+        out[_key(d)] = limit
+    return out
+
+
+def build_result(inputs, plan: Plan, run_id: str, directions, speeds, cells: list[dict]) -> dict:
+    """``limits.json``: the grid, one entry per cell and scenario, the per-direction limits."""
+    by = {(c["direction_deg"], c["speed_mps"]): c for c in cells}
+    entries = []
+    for d in directions:
+        for s in speeds:
+            c = by[(d, s)]
+            for scen, b in c["scenarios"].items():
+                entries.append({"direction_deg": d, "speed_mps": s, "scenario": scen,
+                                **{k: b[k] for k in CELL_KEYS[3:]}})
+    return {
+        "run_id": run_id, "kind": "limits", "version": __version__,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "rocket": inputs.rocket.name, "site": inputs.site.name,
+        "wind_shape": wind_shape(inputs),
+        "seed_entropy": plan.entropy, "sampler": plan.sampler, "n": plan.n,
+        "chunk_size": plan.chunk_size, "max_outside": plan.max_outside,
+        "until_decided": plan.until_decided,
+        "bound": "anytime-valid" if plan.until_decided else "clopper-pearson",
+        "bound_method": (sequential.METHOD if plan.until_decided else
+                         "one-sided 95 % Clopper-Pearson upper bound at fixed n"),
+        "scenarios": list(inputs.vehicle.scenarios),
+        "directions_deg": list(directions), "speeds_mps": list(speeds),
+        "cells": entries,
+        "max_go_speed_mps": max_go_speeds(cells, directions, speeds),
+        "max_go_speed_definition": "the largest speed of the grid that is GO in every scenario "
+                                   "with every smaller speed of the grid GO too; null when the "
+                                   "smallest speed is NO-GO",
+    }
+
+
+def _table(result: dict) -> pa.Table:
+    cols = {k: [e[k] for e in result["cells"]] for k in CELL_KEYS}
+    types = {"scenario": pa.string(), "n": pa.int64(), "outside_count": pa.int64(),
+             "go": pa.bool_()}
+    arrays = {k: pa.array(v, type=types.get(k, pa.float64())) for k, v in cols.items()}
+    arrays["bound"] = pa.array([result["bound"]] * len(result["cells"]), type=pa.string())
+    meta = {"dispersion.run_id": result["run_id"], "dispersion.version": __version__,
+            "dispersion.units": json.dumps(UNITS)}
+    return pa.table(arrays).replace_schema_metadata(meta)
+
+
+def _worst(result: dict) -> dict:
+    """Per (direction, speed): [GO in every scenario, the largest upper bound]."""
+    worst = {}
+    for e in result["cells"]:
+        key = (e["direction_deg"], e["speed_mps"])
+        w = worst.setdefault(key, [True, 0.0])
+        w[0] &= e["go"]
+        w[1] = max(w[1], e["upper_95"])
+    return worst
+
+
+def format_table(result: dict) -> str:
+    """The printed table: a row per direction, a column per speed, GO / NO and the worst
+    scenario's upper bound, then the direction's limit."""
+    worst = _worst(result)
+    head = (f"{'from [deg]':>10} | " + " | ".join(f"{_key(s) + ' m/s':>11}"
+                                                  for s in result["speeds_mps"])
+            + " | limit [m/s]")
+    lines = [f"launch-commit wind limits: {result['rocket']} at {result['site']}, "
+             f"P(outside) {result['bound']} 95 % upper bound <= {result['max_outside']:g} in "
+             f"every scenario ({', '.join(result['scenarios'])})", head, "-" * len(head)]
+    for d in result["directions_deg"]:
+        row = []
+        for s in result["speeds_mps"]:
+            go, up = worst[(d, s)]
+            row.append(f"{'GO' if go else 'NO'} {up:8.2e}")
+        limit = result["max_go_speed_mps"][_key(d)]
+        lines.append(f"{_key(d):>10} | " + " | ".join(row) + " | "
+                     + ("none" if limit is None else _key(limit)))
+    lines.append("limit: the largest speed that is GO with every smaller speed GO too; "
+                 "the bound shown is the worst scenario's")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# the HTML page
+
+
+def _edges(values, circular: bool, default_half: float):
+    """Lower and upper edge of each grid value: half-way to its neighbours."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 1:
+        lo, hi = v - default_half, v + default_half
+    elif circular:
+        gaps = np.diff(np.concatenate([v, v[:1] + 360.0]))
+        lo = v - np.roll(gaps, 1) / 2
+        hi = v + gaps / 2
+    else:
+        mids = (v[1:] + v[:-1]) / 2
+        lo = np.concatenate([[v[0] - (v[1] - v[0]) / 2], mids])
+        hi = np.concatenate([mids, [v[-1] + (v[-1] - v[-2]) / 2]])
+    if not circular:
+        lo = np.maximum(lo, 0.0)
+    return lo, hi
+
+
+def polar_figure(result: dict) -> bytes:
+    """PNG: polar heat map, angle = direction the wind blows from (north up, clockwise), radius
+    = speed, colour = worst scenario's upper bound on P(outside) (log scale); the GO region is
+    outlined in black and NO-GO cells are marked with a cross."""
+    from matplotlib.colors import LogNorm
+
+    from dispersion.report import _png, plt
+
+    dirs, speeds = result["directions_deg"], result["speeds_mps"]
+    worst = _worst(result)
+    dlo, dhi = _edges(dirs, True, 15.0)
+    slo, shi = _edges(speeds, False, 1.0)
+    values = [w[1] for w in worst.values()]
+    vmin = max(min(min(values), result["max_outside"] / 10), 1e-6)
+    norm = LogNorm(vmin=vmin, vmax=max(1.0, vmin * 10))
+    cmap = plt.get_cmap("viridis_r")
+    fig = plt.figure(figsize=(7.0, 6.2))
+    ax = fig.add_subplot(projection="polar")
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    for i, d in enumerate(dirs):
+        th = np.radians(np.linspace(dlo[i], dhi[i], 16))
+        for j, s in enumerate(speeds):
+            go, up = worst[(d, s)]
+            ax.fill_between(th, slo[j], shi[j], color=cmap(norm(max(up, vmin))), linewidth=0)
+            if not go:
+                ax.plot([math.radians(d)], [(slo[j] + shi[j]) / 2], "x", color="red", ms=6)
+    for i, d in enumerate(dirs):  # outline of the GO region: edges towards NO-GO or the outside
+        for j, s in enumerate(speeds):
+            if not worst[(d, s)][0]:
+                continue
+            th = np.radians(np.linspace(dlo[i], dhi[i], 16))
+            if j == 0 or not worst[(d, speeds[j - 1])][0]:
+                ax.plot(th, np.full(th.shape, slo[j]), "k-", lw=1.6)
+            if j == len(speeds) - 1 or not worst[(d, speeds[j + 1])][0]:
+                ax.plot(th, np.full(th.shape, shi[j]), "k-", lw=1.6)
+            full = len(dirs) > 1 and math.isclose(dhi[-1] - 360.0, dlo[0])
+            for side, nb in ((dlo[i], i - 1), (dhi[i], i + 1)):
+                if full:
+                    nb %= len(dirs)
+                if not 0 <= nb < len(dirs) or len(dirs) == 1 or not worst[(dirs[nb], s)][0]:
+                    ax.plot([math.radians(side)] * 2, [slo[j], shi[j]], "k-", lw=1.6)
+    ax.set_ylim(0, shi[-1] * 1.04)  # room for the GO outline at the outer edge
+    ax.set_title("worst-scenario 95 % upper bound on P(outside)\n(angle: wind from [deg]; "
+                 "radius: surface wind speed [m/s]; black outline: GO; x: NO-GO)", fontsize=9)
+    sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
+    fig.colorbar(sm, ax=ax, pad=0.1, shrink=0.8, label="P(outside) upper bound")
+    return _png(fig)
+
+
+def render_html(result: dict) -> str:
+    """``limits.html``: the polar heat map and a printable GO / NO-GO table (escaped)."""
+    import base64
+
+    from dispersion.report import _e
+
+    png = base64.b64encode(polar_figure(result)).decode("ascii")
+    worst = {}
+    for e in result["cells"]:
+        key = (e["direction_deg"], e["speed_mps"])
+        w = worst.setdefault(key, [True, 0.0, None])
+        w[0] &= e["go"]
+        w[1] = max(w[1], e["upper_95"])
+        if e["margin_99_m"] is not None:
+            w[2] = e["margin_99_m"] if w[2] is None else min(w[2], e["margin_99_m"])
+    heads = "".join(f"<th>{_e(_key(s))} m/s</th>" for s in result["speeds_mps"])
+    rows = []
+    for d in result["directions_deg"]:
+        tds = []
+        for s in result["speeds_mps"]:
+            go, up, m = worst[(d, s)]
+            mtxt = "" if m is None else f"<br><small>{m:,.0f} m</small>"
+            tds.append(f"<td class='{'go' if go else 'no'}'>{'GO' if go else 'NO-GO'}<br>"
+                       f"<small>{up:.1e}</small>{mtxt}</td>")
+        limit = result["max_go_speed_mps"][_key(d)]
+        rows.append(f"<tr><th>{_e(_key(d))}</th>{''.join(tds)}<td><b>"
+                    f"{'none' if limit is None else _e(_key(limit)) + ' m/s'}</b></td></tr>")
+    n_text = (f"up to {result['n']:,} rockets per cell, stopping once settled"
+              if result["until_decided"] else f"{result['n']:,} rockets per cell")
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>Wind limits: {_e(result['rocket'])}</title>
+<style>body{{font-family:sans-serif;max-width:60em;margin:1em auto}}
+table{{border-collapse:collapse}}td,th{{border:1px solid #888;padding:2px 6px;text-align:center}}
+td.go{{background:#d9f2d9}}td.no{{background:#f6d0d0}}
+@media print{{img{{max-width:100%}}body{{margin:0}}}}</style></head><body>
+<h1>Launch-commit wind limits</h1>
+<p>{_e(result['rocket'])} at {_e(result['site'])}. Run {_e(result['run_id'])},
+dispersion {_e(result['version'])}, seed entropy {_e(result['seed_entropy'])},
+{_e(n_text)}; the same rockets in every cell (common random numbers).</p>
+<p>Wind: {_e(result['wind_shape'])}; direction is where the surface wind blows from.
+GO: every scenario's ({_e(', '.join(result['scenarios']))}) 95 % upper bound on P(outside)
+({_e(result['bound'])}) is at most {_e(f"{result['max_outside']:g}")}; a rocket without an ok
+landing counts as outside.</p>
+<img src="data:image/png;base64,{png}" alt="polar heat map of the wind limits">
+<h2>Table</h2>
+<p>Rows: wind from [deg]; columns: surface wind speed. Each cell: GO / NO-GO, the worst
+scenario's upper bound, and the smallest 99 % ellipse margin to the boundary over the scenarios
+(negative: the ellipse crosses it). Limit: {_e(result['max_go_speed_definition'])}.</p>
+<table><tr><th>from [deg]</th>{heads}<th>limit</th></tr>
+{chr(10).join(rows)}
+</table></body></html>
+"""
+
+
+# ---------------------------------------------------------------------------------------------
+# the command
+
+
+def _manifest(inputs, plan: Plan, run_id, directions, speeds) -> dict:
+    return {"kind": "limits", "run_id": run_id, "version": __version__,
+            "code_sha256": runner.code_digest(),
+            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "digests": inputs.digests(), "rocket_path": str(inputs.rocket.path),
+            "site_path": str(inputs.site.path),
+            "wind_file": str(inputs.wind_file) if inputs.wind_file else None,
+            "wind_time": inputs.wind_time,
+            "plan": dataclasses.asdict(plan), "directions_deg": directions,
+            "speeds_mps": speeds}
+
+
+def _cell_digest(manifest: dict) -> str:
+    keep = {k: manifest[k] for k in ("code_sha256", "digests", "plan", "wind_time")}
+    return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()
+
+
+def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
+           speeds=DEFAULT_SPEEDS, n=None, seed=None, jobs=1, chunk_size=None,
+           out_dir="results", run_id=None, resume=False, sampler=None, wind_file=None,
+           wind_time=None, until_decided=False, max_outside=1e-3, report=True,
+           progress=None) -> tuple[Path, dict]:
+    """Fly the wind-limit grid and write ``out_dir/<run_id>/`` (``limits.json``,
+    ``limits.parquet``, ``limits.html``, ``cells/``, ``inputs/``). Returns (run dir, result).
+
+    Every check is done before anything is written; ConfigError on bad input (no range boundary,
+    bad grid flags, a resume that does not match its run).
+    """
+    if resume and run_id is None:
+        raise ConfigError("--resume: needs the --run-id of the limits run to resume")
+    if run_id is not None:
+        runner.check_run_id(run_id)
+    out_dir = Path(out_dir)
+    old = None
+    if resume:
+        mpath = out_dir / run_id / "manifest.json"
+        try:
+            old = json.loads(mpath.read_text())
+        except (OSError, ValueError) as exc:
+            raise ConfigError(f"{mpath}: cannot resume: no readable limits manifest "
+                              f"({type(exc).__name__})") from None
+        if not isinstance(old, dict) or old.get("kind") != "limits":
+            raise ConfigError(f"{mpath}: cannot resume: not a `dispersion limits` run")
+        rocket_path = rocket_path or old["rocket_path"]
+        site_path = site_path or old["site_path"]
+        wind_file = wind_file or old["wind_file"]
+        wind_time = wind_time or old["wind_time"]
+        plan0 = old["plan"]
+        n = plan0["n"] if n is None else n
+        chunk_size = plan0["chunk_size"] if chunk_size is None else chunk_size
+        sampler = plan0["sampler"] if sampler is None else sampler
+    n, chunk_size, sampler = runner.run_sizes(n, chunk_size, sampler, jobs, until_decided,
+                                              "rockets per cell")
+    if seed is not None and seed < 0:
+        raise ConfigError(f"--seed: must be a non-negative integer, got {seed}")
+    if not 0.0 < max_outside < 1.0:
+        raise ConfigError(f"--max-outside: must be in (0, 1), got {max_outside!r}")
+    dirs = parse_grid(directions, "--directions", directions=True)
+    spds = parse_grid(speeds, "--speeds", directions=False)
+    if len(dirs) * len(spds) > MAX_CELLS:
+        raise ConfigError(f"--directions x --speeds: {len(dirs) * len(spds)} cells, at most "
+                          f"{MAX_CELLS}")
+    inputs = runner.load_inputs(rocket_path, site_path, wind_file, wind_time)
+    if not inputs.site.boundary_deg:
+        raise ConfigError(f"{inputs.site.path}: [range] `boundary_deg`: `dispersion limits` "
+                          f"needs a range boundary to count landings outside")
+    cell_wind(inputs, dirs[0], spds[-1])  # a wind that cannot be shaped fails before writing
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ConfigError(f"{out_dir}: --out is not a directory")
+    if old is not None:
+        entropy = old["plan"]["entropy"]
+        if seed is not None and seed != entropy:
+            raise ConfigError(f"{out_dir / run_id}: cannot resume: --seed {seed} differs from "
+                              f"the run's {entropy}")
+    else:
+        entropy = seed if seed is not None else int(np.random.SeedSequence().entropy)
+    plan = Plan(entropy, n, chunk_size, sampler, float(max_outside), bool(until_decided))
+    if run_id is None:
+        base = run_id = "limits-" + runner.default_run_id(inputs)
+        for k in range(2, 1000):
+            if not (out_dir / run_id).exists():
+                break
+            run_id = f"{base}-{k}"
+    run_dir = out_dir / run_id
+    manifest = _manifest(inputs, plan, run_id, dirs, spds)
+    if old is not None:
+        for what in ("digests", "code_sha256", "plan", "wind_time"):
+            if old.get(what) != manifest[what]:
+                raise ConfigError(f"{run_dir / 'manifest.json'}: cannot resume: the {what} "
+                                  f"differs from the run's ({old.get(what)!r} there, "
+                                  f"{manifest[what]!r} now)")
+        manifest["created"] = old.get("created", manifest["created"])
+    elif run_dir.exists():
+        raise ConfigError(f"{run_dir}: a run with this id exists; use --resume to finish it or "
+                          f"choose another --run-id")
+    try:
+        (run_dir / "cells").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{out_dir}: --out cannot hold a run ({exc.strerror})") from None
+    stats.atomic_write_text(run_dir / "manifest.json", json.dumps(manifest, indent=1))
+    runner.copy_inputs(run_dir, inputs)
+    digest = _cell_digest(manifest)
+
+    done, todo = {}, []
+    for d in dirs:
+        for s in spds:
+            path = run_dir / "cells" / f"{cell_name(d, s)}.json"
+            try:
+                rec = json.loads(path.read_text())
+                if rec.get("digest") == digest:
+                    done[(d, s)] = rec
+                    continue
+            except (OSError, ValueError):
+                pass
+            todo.append((d, s))
+    if resume:
+        print(f"dispersion: note: resuming {run_dir}: {len(done)} cell(s) done, "
+              f"{len(todo)} to fly", file=sys.stderr)
+
+    def record(rec):
+        rec["digest"] = digest
+        path = run_dir / "cells" / f"{cell_name(rec['direction_deg'], rec['speed_mps'])}.json"
+        stats.atomic_write_text(path, json.dumps(rec, indent=1, allow_nan=False))
+        done[(rec["direction_deg"], rec["speed_mps"])] = rec
+        bar.update(1)
+
+    from tqdm import tqdm
+
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = tqdm(total=len(dirs) * len(spds), initial=len(done), unit="cell",
+               disable=not progress, desc=run_id, leave=False)
+    try:
+        if jobs == 1:
+            for d, s in todo:
+                record(fly_cell(inputs, plan, d, s))
+        elif todo:
+            import joblib
+
+            with joblib.parallel_config(backend="loky", n_jobs=jobs):
+                for rec in joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")(
+                        joblib.delayed(fly_cell)(inputs, plan, d, s) for d, s in todo):
+                    record(rec)
+    except KeyboardInterrupt:
+        print(f"dispersion: interrupted; the finished cells are kept in {run_dir}: "
+              f"`dispersion limits --resume --run-id {run_id} --out {out_dir}` completes the "
+              f"table", file=sys.stderr)
+        raise
+    finally:
+        bar.close()
+    cells = [done[(d, s)] for d in dirs for s in spds]
+    result = stats._json_clean(build_result(inputs, plan, run_id, dirs, spds, cells))
+    stats.atomic_write_text(run_dir / "limits.json",
+                            json.dumps(result, indent=1, allow_nan=False) + "\n")
+    buf = io.BytesIO()
+    pq.write_table(_table(result), buf, compression="zstd")
+    stats.atomic_write_bytes(run_dir / "limits.parquet", buf.getvalue())
+    if report:
+        stats.atomic_write_text(run_dir / "limits.html", render_html(result))
+    return run_dir, result

@@ -1,0 +1,240 @@
+"""`dispersion limits`: the launch-commit wind table (issue 11, item 1).
+
+The thesis rocket at a copy of the Aksaray site whose rail is vertical, whose wind is constant
+and whose range is a 24-gon of radius 2.5 km around the pad (a symmetric case), with the site's
+own uncertainty (rail, wind speed and direction, turbulence) kept. Small N and few cells, so the
+bounds are loose (``--max-outside 0.2``) but the counts are real.
+"""
+
+import json
+import math
+import re
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from dispersion import cli, config, limits, runner, sequential, stats, wind
+
+RADIUS_M = 2500.0
+
+
+def _site_text(radius_m=RADIUS_M, model="constant", boundary=True):
+    src = config.default_site_path().read_text()
+    lat0, lon0 = 38.398, 33.711
+    pts = []
+    for k in range(24):
+        a = 2 * math.pi * k / 24
+        pts.append([round(lat0 + radius_m * math.cos(a) / 111200.0, 6),
+                    round(lon0 + radius_m * math.sin(a) / (111200.0 * math.cos(
+                        math.radians(lat0))), 6)])
+    src = re.sub(r"boundary_deg = .*", "boundary_deg = " + str(pts) if boundary else "", src)
+    if model == "constant":
+        src = src.replace('model = "power_law"', 'model = "constant"')
+        src = src.replace("reference_height_m = 10.0\nexponent = 0.14\n", "")
+    return src.replace("elevation_deg = 85", "elevation_deg = 90")
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    path = tmp_path_factory.mktemp("site") / "ring.toml"
+    path.write_text(_site_text())
+    return path
+
+
+@pytest.fixture(scope="module")
+def table(site, tmp_path_factory):
+    """One small grid, flown once: from 0 and 90 deg at 0, 4, 8, 12 m/s, 50 rockets a cell."""
+    out = tmp_path_factory.mktemp("out")
+    run_dir, result = limits.limits(None, site, directions="0,90", speeds="0:12:4", n=50,
+                                    seed=7, out_dir=out, run_id="grid", max_outside=0.2)
+    return run_dir, result
+
+
+def _by_cell(result):
+    cells = {}
+    for e in result["cells"]:
+        cells.setdefault((e["direction_deg"], e["speed_mps"]), {})[e["scenario"]] = e
+    return cells
+
+
+def test_json_and_parquet_carry_the_spec_names(table):
+    run_dir, result = table
+    on_disk = json.loads((run_dir / "limits.json").read_text())
+    assert on_disk == result
+    for key in ("directions_deg", "speeds_mps", "cells", "max_go_speed_mps", "bound"):
+        assert key in on_disk
+    assert on_disk["directions_deg"] == [0.0, 90.0]
+    assert on_disk["speeds_mps"] == [0.0, 4.0, 8.0, 12.0]
+    assert on_disk["bound"] == "clopper-pearson"
+    assert set(on_disk["max_go_speed_mps"]) == {"0", "90"}
+    assert len(on_disk["cells"]) == 2 * 4 * 3
+    for e in on_disk["cells"]:
+        assert {"direction_deg", "speed_mps", "scenario", "n", "outside_count", "upper_95",
+                "go", "margin_99_m"} <= set(e)
+        assert e["n"] == 50
+        # the fixed-N bound is Clopper-Pearson's, and GO is that bound against --max-outside
+        assert e["upper_95"] == pytest.approx(stats.clopper_pearson_upper(e["outside_count"],
+                                                                          50), rel=1e-12)
+        assert e["go"] == (e["upper_95"] <= 0.2)
+    frame = pq.read_table(run_dir / "limits.parquet").to_pandas()
+    assert len(frame) == 24
+    assert frame["outside_count"].tolist() == [e["outside_count"] for e in on_disk["cells"]]
+    assert (frame["bound"] == "clopper-pearson").all()
+    units = json.loads(pq.read_schema(run_dir / "limits.parquet").metadata[
+        b"dispersion.units"])
+    assert units["margin_99_m"] == "m"
+    page = (run_dir / "limits.html").read_text()
+    assert "data:image/png;base64," in page and "<table>" in page
+    assert len(list((run_dir / "cells").glob("cell-*.json"))) == 8
+
+
+def test_outside_grows_with_speed_and_the_limit_follows(table):
+    _, result = table
+    cells = _by_cell(result)
+    for d in (0.0, 90.0):
+        worst = [max(e["outside_count"] for e in cells[(d, s)].values())
+                 for s in (0.0, 4.0, 8.0, 12.0)]
+        assert worst == sorted(worst), worst  # monotone in speed (symmetric case)
+        assert worst[0] == 0 and worst[-1] >= 10  # calm is inside, 12 m/s blows many out
+        # the limit by its definition: largest speed with it and every smaller speed GO
+        limit = None
+        for s in (0.0, 4.0, 8.0, 12.0):
+            if not all(e["go"] for e in cells[(d, s)].values()):
+                break
+            limit = s
+        assert result["max_go_speed_mps"][f"{d:g}"] == limit
+        assert limit is not None and limit < 12.0
+
+
+def test_common_random_numbers(table):
+    _, result = table
+    cells = _by_cell(result)
+    # calm air: the direction cannot matter, and with the same rockets it does not, exactly
+    assert cells[(0.0, 0.0)] == {s: {**e, "direction_deg": 0.0}
+                                 for s, e in cells[(90.0, 0.0)].items()}
+    # the ballistic mean landing moves steadily away from the calm one as the wind grows
+    for d in (0.0, 90.0):
+        c0 = np.array([cells[(d, 0.0)]["ballistic"]["center_east_m"],
+                       cells[(d, 0.0)]["ballistic"]["center_north_m"]])
+        shift = [np.hypot(cells[(d, s)]["ballistic"]["center_east_m"] - c0[0],
+                          cells[(d, s)]["ballistic"]["center_north_m"] - c0[1])
+                 for s in (4.0, 8.0, 12.0)]
+        assert shift == sorted(shift) and shift[0] > 100.0
+        # about linear in the speed: each 4 m/s step moves it by a similar distance
+        steps = np.diff([0.0, *shift])
+        assert steps.max() < 1.6 * steps.min(), steps
+    # margins shrink as the ballistic ellipse is blown towards the boundary
+    m = [cells[(0.0, s)]["ballistic"]["margin_99_m"] for s in (0.0, 4.0, 8.0, 12.0)]
+    assert m == sorted(m, reverse=True) and m[0] > 0 > m[-1]
+
+
+def test_max_go_speed_does_not_assume_monotonicity():
+    cells = [{"direction_deg": 0.0, "speed_mps": s, "go": g}
+             for s, g in ((0.0, True), (2.0, True), (4.0, False), (6.0, True))]
+    cells += [{"direction_deg": 90.0, "speed_mps": s, "go": g}
+              for s, g in ((0.0, False), (2.0, True), (4.0, True), (6.0, True))]
+    cells += [{"direction_deg": 180.0, "speed_mps": s, "go": True} for s in (0.0, 2.0, 4.0, 6.0)]
+    assert limits.max_go_speeds(cells, [0.0, 90.0, 180.0], [0.0, 2.0, 4.0, 6.0]) == {
+        "0": 2.0, "90": None, "180": 6.0}
+
+
+def test_cell_winds_have_the_cell_surface_wind(tmp_path):
+    inputs = runner.load_inputs()  # Aksaray: power law, 4 m/s at 10 m from 300 deg
+    w = limits.cell_wind(inputs, 135.0, 7.0)
+    speed, direction = w.speed_direction(np.array([10.0, 1000.0]))
+    assert speed[0] == pytest.approx(7.0, rel=1e-4) and direction[0] == pytest.approx(135.0)
+    assert speed[1] == pytest.approx(7.0 * 100 ** 0.14, rel=1e-3)  # the site's exponent
+    profile = tmp_path / "veer.csv"
+    profile.write_text("altitude_m,speed_mps,from_deg\n0,2,200\n10,3,210\n1000,9,250\n")
+    inputs = runner.load_inputs(wind_file=profile)
+    w = limits.cell_wind(inputs, 30.0, 6.0)  # turned by -180 deg, scaled by 2
+    speed, direction = w.speed_direction(np.array([10.0, 1000.0]))
+    assert speed == pytest.approx([6.0, 18.0], rel=1e-9)
+    assert direction == pytest.approx([30.0, 70.0], abs=1e-9)  # the veer is kept
+    assert limits.cell_wind(inputs, 30.0, 0.0).speed_direction(500.0)[0] == 0.0
+
+
+def test_until_decided_stops_easy_cells_early(site, tmp_path):
+    run_dir, result = limits.limits(None, site, directions="0", speeds="0,12", n=400,
+                                    chunk_size=20, seed=7, out_dir=tmp_path, run_id="seq",
+                                    max_outside=0.2, until_decided=True, report=False)
+    assert result["bound"] == "anytime-valid"
+    cells = _by_cell(result)
+    calm, windy = cells[(0.0, 0.0)], cells[(0.0, 12.0)]
+    assert all(e["go"] for e in calm.values()) and calm["main"]["n"] < 400
+    assert not all(e["go"] for e in windy.values()) and windy["main"]["n"] < 400
+    rec = json.loads((run_dir / "cells" / "cell-000-12.json").read_text())
+    assert rec["decision"] == "no-go"
+    for e in [*calm.values(), *windy.values()]:
+        assert e["n"] % 20 == 0
+        upper = sequential.confidence_sequence(e["outside_count"], e["n"], 0.05 / 3, 0.2)[1]
+        assert e["upper_95"] == pytest.approx(upper, rel=1e-12)
+
+
+def test_resume_skips_finished_cells(site, tmp_path, capsys):
+    argv = ["limits", str(config.default_rocket_path()), str(site), "--directions", "0",
+            "--speeds", "0,8", "-n", "20", "--seed", "3", "--out", str(tmp_path),
+            "--run-id", "r", "--max-outside", "0.2", "--no-report"]
+    assert cli.main(argv) == 0
+    assert "limit [m/s]" in capsys.readouterr().out
+    cells = tmp_path / "r" / "cells"
+    first = json.loads((cells / "cell-000-08.json").read_text())
+    (cells / "cell-000-08.json").unlink()
+    # a finished cell is not flown again: mark it, and the mark must survive the resume
+    kept = json.loads((cells / "cell-000-00.json").read_text())
+    kept["scenarios"]["main"]["outside_count"] = 17
+    (cells / "cell-000-00.json").write_text(json.dumps(kept))
+    assert cli.main(["limits", "--resume", "--run-id", "r", "--out", str(tmp_path),
+                     "--directions", "0", "--speeds", "0,8", "--max-outside", "0.2",
+                     "--no-report", "--jobs", "2"]) == 0
+    assert "1 cell(s) done, 1 to fly" in capsys.readouterr().err
+    assert json.loads((cells / "cell-000-08.json").read_text()) == first  # same with --jobs 2
+    result = json.loads((tmp_path / "r" / "limits.json").read_text())
+    assert result["cells"][0]["outside_count"] == 17
+    # a resume with another plan is refused
+    assert cli.main(["limits", "--resume", "--run-id", "r", "--out", str(tmp_path), "-n",
+                     "30"]) == 2
+    assert "cannot resume" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--directions", "0:400:30"], "outside [0, 360)"),
+    (["--directions", "30:0:30"], "start <= stop"),
+    (["--directions", "a,b"], "not start:stop:step"),
+    (["--speeds=-2,4"], "negative"),
+    (["--speeds", "0:12"], "not start:stop:step"),
+    (["-n", "0"], "-n"),
+    (["--max-outside", "1.5"], "--max-outside"),
+    (["--run-id", "../x"], "--run-id"),
+])
+def test_bad_flags_exit_2(flags, message, tmp_path, capsys):
+    assert cli.main(["limits", "--out", str(tmp_path), *flags]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_no_boundary_exits_2(tmp_path, capsys):
+    site = tmp_path / "open.toml"
+    site.write_text(_site_text(boundary=False).replace("[range]\n", ""))
+    out = tmp_path / "out"
+    assert cli.main(["limits", str(config.default_rocket_path()), str(site), "--out",
+                     str(out)]) == 2
+    assert "boundary_deg" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_html_escapes_user_text(table):
+    _, result = table
+    page = limits.render_html({**result, "rocket": "<script>x</script>", "site": "A&B"})
+    assert "<script>" not in page and "&lt;script&gt;" in page and "A&amp;B" in page
+
+
+def test_calm_profile_cannot_be_scaled(tmp_path):
+    profile = tmp_path / "calm.csv"
+    profile.write_text("altitude_m,speed_mps,from_deg\n0,0,0\n50,0,0\n1000,5,250\n")
+    inputs = runner.load_inputs(wind_file=profile)
+    with pytest.raises(Exception, match="calm at 10 m"):
+        limits.cell_wind(inputs, 0.0, 4.0)
+    assert wind.constant(0.0, 0.0).east_mps[0] == 0.0
