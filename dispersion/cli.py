@@ -147,6 +147,8 @@ def _parser() -> argparse.ArgumentParser:
     lm.add_argument("--max-outside", type=float, default=1e-3, help="largest acceptable 95%% "
                     "upper bound of P(outside) for GO (default 1e-3)")
     lm.add_argument("--no-report", action="store_true", help="skip limits.html")
+    lm.add_argument("--backend", default="loky", help="loky (local processes) | dask")
+    lm.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
     return p
 
 
@@ -512,6 +514,7 @@ def _cmd_limits(args) -> int:
         seed=args.seed, jobs=args.jobs, chunk_size=args.chunk_size, out_dir=args.out,
         run_id=args.run_id, resume=args.resume, sampler=args.sampler, wind_file=args.wind,
         wind_time=args.wind_time, until_decided=args.until_decided,
+        backend=args.backend, scheduler=args.scheduler,
         max_outside=args.max_outside, report=not args.no_report)
     print(limits.format_table(result))
     print(f"results: {run_dir} (limits.json, limits.parquet"

@@ -507,7 +507,7 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
            speeds=DEFAULT_SPEEDS, n=None, seed=None, jobs=1, chunk_size=None,
            out_dir="results", run_id=None, resume=False, sampler=None, wind_file=None,
            wind_time=None, until_decided=False, max_outside=1e-3, report=True,
-           progress=None) -> tuple[Path, dict]:
+           progress=None, backend="loky", scheduler=None) -> tuple[Path, dict]:
     """Fly the wind-limit grid and write ``out_dir/<run_id>/`` (``limits.json``,
     ``limits.parquet``, ``limits.html``, ``cells/``, ``inputs/``). Returns (run dir, result).
 
@@ -537,6 +537,12 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
         n = plan0["n"] if n is None else n
         chunk_size = plan0["chunk_size"] if chunk_size is None else chunk_size
         sampler = plan0["sampler"] if sampler is None else sampler
+    if backend not in ("loky", "dask"):
+        raise ConfigError(f"--backend: {backend!r} is not one of loky, dask")
+    if scheduler is not None and backend != "dask":
+        raise ConfigError("--scheduler: only used with --backend dask")
+    if scheduler is not None:
+        runner._probe_scheduler(scheduler)
     n, chunk_size, sampler = runner.run_sizes(n, chunk_size, sampler, jobs, until_decided,
                                               "rockets per cell")
     if seed is not None and seed < 0:
@@ -619,16 +625,22 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
     bar = tqdm(total=len(dirs) * len(spds), initial=len(done), unit="cell",
                disable=not progress, desc=run_id, leave=False)
     try:
-        if jobs == 1:
+        if jobs == 1 and backend == "loky":
             for d, s in todo:
                 record(fly_cell(inputs, plan, d, s))
-        elif todo:
+        elif todo or backend == "dask":
             import joblib
 
-            with joblib.parallel_config(backend="loky", n_jobs=jobs):
-                for rec in joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")(
-                        joblib.delayed(fly_cell)(inputs, plan, d, s) for d, s in todo):
-                    record(rec)
+            # loky processes, or a Dask cluster (local, or --scheduler's) as `run` uses
+            context, client = runner._parallel(jobs, backend, scheduler, shared=[inputs])
+            try:
+                with context:
+                    for rec in joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")(
+                            joblib.delayed(fly_cell)(inputs, plan, d, s) for d, s in todo):
+                        record(rec)
+            finally:
+                if client is not None:
+                    client.close()
     except KeyboardInterrupt:
         print(f"dispersion: interrupted; the finished cells are kept in {run_dir}: "
               f"`dispersion limits --resume --run-id {run_id} --out {out_dir}` completes the "

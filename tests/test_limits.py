@@ -238,3 +238,18 @@ def test_calm_profile_cannot_be_scaled(tmp_path):
     with pytest.raises(Exception, match="calm at 10 m"):
         limits.cell_wind(inputs, 0.0, 4.0)
     assert wind.constant(0.0, 0.0).east_mps[0] == 0.0
+
+
+@pytest.mark.dask
+def test_a_dask_cluster_gives_the_same_table(site, tmp_path):
+    """--backend dask (a local cluster of two workers) flies the cells as loky in-process does:
+    the same cells, bit for bit."""
+    pytest.importorskip("distributed")
+    base = ["limits", str(config.default_rocket_path()), str(site), "--directions", "0,90",
+            "--speeds", "4", "-n", "20", "--seed", "3", "--out", str(tmp_path),
+            "--max-outside", "0.2", "--no-report"]
+    assert cli.main(base + ["--run-id", "local"]) == 0
+    assert cli.main(base + ["--run-id", "dask", "--backend", "dask", "--jobs", "2"]) == 0
+    local, dask = (json.loads((tmp_path / r / "limits.json").read_text())["cells"]
+                   for r in ("local", "dask"))
+    assert local == dask
