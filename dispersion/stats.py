@@ -868,11 +868,7 @@ def verdict(summary, max_outside=1e-3):
         unknown = max(0, (rows if rows is not None else out["n"]) - out["n"])
         rule = summary.get("until_decided")
         if rule:  # a run that may have stopped once decided: the anytime-valid bound
-            from dispersion import sequential
-
-            upper = sequential.confidence_sequence(
-                out["count"] + unknown, out["n"] + unknown,
-                rule["alpha"] / len(summary.get("scenarios") or [s]), rule["max_outside"])[1]
+            upper = out["upper_anytime"]  # summarize's, the rockets without a landing counted
             kind = "anytime-valid"
         else:
             upper = (out["upper_95"] if unknown == 0
