@@ -1,6 +1,7 @@
-"""Synthetic run directories for the post-processing tests (stats, export, report).
+"""Synthetic run directories for the post-processing tests (stats, export, report), and the
+readers of a run directory the runner tests share (``frame``, ``manifest``, ``parts``).
 
-Not a pytest conftest: the test modules import ``make_run`` from here. A run is written exactly as
+Not a pytest conftest: the test modules import ``make_run`` and the readers from here. A run is written exactly as
 the runner writes one (SPEC 3.4): ``samples/part-NNNNN.parquet`` chunks, plus temporary files
 starting with ``.`` and ``_`` that readers must ignore, and ``manifest.json``.
 """
@@ -10,6 +11,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -219,3 +221,17 @@ def make_run(
     }
     (run / "manifest.json").write_text(json.dumps(manifest, indent=2))
     return run
+
+
+def frame(run_dir):
+    """The run's samples as one frame, sorted by sample_id."""
+    return pd.read_parquet(Path(run_dir) / "samples").sort_values("sample_id") \
+        .reset_index(drop=True)
+
+
+def manifest(run_dir):
+    return json.loads((Path(run_dir) / "manifest.json").read_text())
+
+
+def parts(run_dir):
+    return sorted((Path(run_dir) / "samples").glob("part-*.parquet"))

@@ -27,6 +27,7 @@ import pytest
 
 pytest.importorskip("distributed")
 
+from conftest_post import frame, manifest  # noqa: E402
 from dispersion import stats  # noqa: E402
 
 pytestmark = pytest.mark.dask
@@ -35,15 +36,6 @@ ROOT = Path(__file__).resolve().parents[1]
 ARGS = ["-n", "120", "--chunk-size", "10", "--seed", "21", "--run-id", "lost", "--no-report"]
 CHUNKS = 12
 DEADLINE_S = 90  # the whole test, on a loaded machine; it takes about a third of that
-
-
-def frame(run_dir):
-    return pd.read_parquet(Path(run_dir) / "samples").sort_values("sample_id") \
-        .reset_index(drop=True)
-
-
-def manifest(run_dir):
-    return json.loads((Path(run_dir) / "manifest.json").read_text())
 
 
 def _spawn(args, log, cwd):

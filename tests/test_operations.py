@@ -23,24 +23,12 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
+from conftest_post import frame, manifest, parts
 from dispersion import cli, config, runner, stats
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
 ARGS = ["-n", "60", "--chunk-size", "20", "--seed", "11"]  # three chunks of 20 rockets
-
-
-def frame(run_dir):
-    return pd.read_parquet(Path(run_dir) / "samples").sort_values("sample_id") \
-        .reset_index(drop=True)
-
-
-def manifest(run_dir):
-    return json.loads((Path(run_dir) / "manifest.json").read_text())
-
-
-def parts(run_dir):
-    return sorted((Path(run_dir) / "samples").glob("part-*.parquet"))
 
 
 def error_lines(err):

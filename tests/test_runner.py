@@ -23,6 +23,7 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 import pytest
 
+from conftest_post import frame, manifest, parts
 from dispersion import __version__, cli, config, runner
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,20 +53,6 @@ def run_cli(out, *args):
     assert code == 0
     run_id = args[list(args).index("--run-id") + 1]
     return Path(out) / run_id
-
-
-def frame(run_dir):
-    """The run's samples as one frame, sorted by sample_id."""
-    return pd.read_parquet(Path(run_dir) / "samples").sort_values("sample_id") \
-        .reset_index(drop=True)
-
-
-def manifest(run_dir):
-    return json.loads((Path(run_dir) / "manifest.json").read_text())
-
-
-def parts(run_dir):
-    return sorted((Path(run_dir) / "samples").glob("part-*.parquet"))
 
 
 BASE = ("-n", 100, "--chunk-size", 40, "--seed", 7)  # three chunks: 40, 40 and 20 rockets

@@ -3,11 +3,10 @@ confidence sequence (dispersion/sequential.py), in chunk order, so that where it
 depend on --jobs; the run, summary, verdict and report say how many rockets and why."""
 
 import json
-from pathlib import Path
 
 import pandas as pd
-import pytest
 
+from conftest_post import frame
 from dispersion import cli, config, stats
 
 OLD_BOUNDARY = "boundary_deg = [[38.46, 33.62], [38.46, 33.80], [38.33, 33.80], [38.33, 33.62]]"
@@ -31,11 +30,6 @@ def run(tmp_path, run_id, *args):
     code = cli.main(["run", str(config.default_rocket_path()), *map(str, args), "--out",
                      str(tmp_path), "--run-id", run_id, "--no-report", "--seed", "17"])
     return code, tmp_path / run_id
-
-
-def frame(run_dir):
-    return pd.read_parquet(Path(run_dir) / "samples").sort_values("sample_id") \
-        .reset_index(drop=True)
 
 
 def test_a_clear_go_stops_early_and_equals_a_fixed_run_of_that_size(tmp_path, capsys):
