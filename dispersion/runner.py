@@ -761,13 +761,13 @@ def stopping_rule(inputs: Inputs, n: int, max_outside: float) -> dict:
             "method": sequential.METHOD, "decision": None, "rockets": 0, "stopped": None}
 
 
-def _chunk_outside(inputs: Inputs, samples: Path, chunk: dict) -> dict:
+def _chunk_outside(inputs: Inputs, poly, samples: Path, chunk: dict) -> dict:
     """Per scenario, the chunk's rockets that count as outside in the verdict: landed outside
-    the boundary, or no ok landing (as ``stats.verdict`` counts them). Cached in the chunk."""
+    the boundary ``poly`` (:func:`boundary.polygon`), or no ok landing (as ``stats.verdict``
+    counts them). Cached in the chunk."""
     if "outside" not in chunk:
         from dispersion import boundary as range_boundary
 
-        poly = range_boundary.polygon(stats.boundary_enu(config.to_dict(inputs.site)))
         cols = [f"landing_{s}_{q}" for s in inputs.vehicle.scenarios
                 for q in ("east_m", "north_m", "status")]
         table = pq.read_table(samples / chunk["file"], columns=cols)
@@ -786,13 +786,16 @@ def _prefix_decision(inputs: Inputs, samples: Path, manifest: dict):
     """The first prefix of chunks (0..j, in index order, all done) whose counts settle the
     verdict: (j, "go" | "no-go"), or (None, None). In index order, so where a run stops does
     not depend on which worker finished first (--jobs, backend)."""
+    from dispersion import boundary as range_boundary
+
     rule = manifest["until_decided"]
+    poly = range_boundary.polygon(stats.boundary_enu(config.to_dict(inputs.site)))
     k = {s: 0 for s in inputs.vehicle.scenarios}
     n = 0
     for chunk in sorted(manifest["chunks"], key=lambda c: c["index"]):
         if chunk["status"] != "done":
             break
-        for s, v in _chunk_outside(inputs, samples, chunk).items():
+        for s, v in _chunk_outside(inputs, poly, samples, chunk).items():
             k[s] += v
         n += chunk["rows"]
         decision = sequential.decide(list(k.values()), [n] * len(k), rule["max_outside"],
