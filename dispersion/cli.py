@@ -58,6 +58,13 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--wind-time", help="UTC instant flown from a NetCDF --wind file (or the "
                    "site's reanalysis file), e.g. 2023-10-13T12:00Z; needed when it holds "
                    "several times")
+    r.add_argument("--wind-members", nargs="*", metavar="FILE", help="weather as uncertainty: "
+                   "every rocket flies one member's whole profile. Alone: the time steps (and "
+                   "ensemble members) of the NetCDF --wind file or the site's reanalysis file; "
+                   "with files: one member per wind file (CSV profiles, soundings)")
+    r.add_argument("--wind-window", metavar="START/END", help="with --wind-members: the time "
+                   "steps flown, e.g. 2023-10-13T08:00Z/2023-10-13T18:00Z (START/START: the "
+                   "ensemble at one instant)")
     r.add_argument("--backend", default="loky", help="loky (local processes) | dask")
     r.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
     r.add_argument("--no-report", action="store_true", help="skip report.html and KML/GeoJSON")
@@ -179,7 +186,8 @@ def _cmd_run(args) -> int:
                          resume=args.resume, sampler=args.sampler, wind_file=args.wind,
                          backend=args.backend, scheduler=args.scheduler,
                          report=not args.no_report, wind_time=args.wind_time,
-                         until_decided=args.until_decided, max_outside=args.max_outside)
+                         until_decided=args.until_decided, max_outside=args.max_outside,
+                         wind_members=args.wind_members, wind_window=args.wind_window)
     wall = time.perf_counter() - t0
     summary = stats.read_summary(run_dir)
     print(stats.format_summary(summary))

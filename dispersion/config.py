@@ -246,6 +246,11 @@ class WindConfig:
     turbulence: Turbulence | None = None
     file: Path | None = None  # reanalysis: NetCDF weather file (dispersion.weather)
     time: str | None = None  # reanalysis: the UTC instant flown, ISO 8601 "...Z"
+    # weather members (dispersion.members): reanalysis `members = true` (with an optional
+    # `window`), or model = "members" with `files`
+    members: bool = False
+    window: tuple[str, str] | None = None
+    files: tuple[Path, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -364,6 +369,44 @@ class _Table:
                                              n=1, cutoff=0.6)
             self._fail(unknown[0], "is not a known key"
                        + (f" (did you mean `{near[0]}`?)" if near else ""))
+
+
+def _wind_members(wt: _Table, model: str):
+    """The [wind] table's weather-member keys: (members, window, files).
+
+    ``members = true`` with ``model = "reanalysis"`` flies the file's time steps (and ensemble
+    members) as members, those in ``window = "START/END"`` if given; ``model = "members"`` takes
+    ``files = ["a.csv", "b.txt", ...]``, one member per wind file (paths relative to the site
+    file)."""
+    members = wt._get("members", False)
+    if members is not None and not isinstance(members, bool):
+        wt._fail("members", f"must be true or false, got {_show(members)}")
+    members = bool(members)
+    if members and model != "reanalysis":
+        wt._fail("members", 'is only used with model = "reanalysis" (for several wind files, '
+                            'model = "members" with `files`)')
+    window = wt._get("window", False)
+    if window is not None:
+        if not members:
+            wt._fail("window", "is only used with members = true")
+        from dispersion.members import parse_window
+
+        window = parse_window(window, wt._where("window"))
+    files = None
+    raw = wt._get("files", model == "members")
+    if raw is not None:
+        if model != "members":
+            wt._fail("files", 'is only used with model = "members"')
+        if not isinstance(raw, list) or len(raw) < 2 or not all(isinstance(x, str) for x in raw):
+            wt._fail("files", f"must be a list of at least two file names, got {_show(raw)}")
+        files = []
+        for name in raw:
+            path = (wt.path.parent / name).resolve()
+            if not path.is_file():
+                wt._fail("files", f"names {name!r}, but {path} is not a file")
+            files.append(path)
+        files = tuple(files)
+    return members, window, files
 
 
 def _show(value) -> str:
@@ -679,7 +722,8 @@ def load_site(path: str | Path) -> SiteConfig:
 
     wt = root.table("wind")
     model = wt.str("model", choices=("constant", "power_law", "profile", "sounding",
-                                     "reanalysis"))
+                                     "reanalysis", "members"))
+    members_on, window, member_files = _wind_members(wt, model)
     speed = wt.float("speed_mps", required=model in ("constant", "power_law"), default=0.0,
                      nonneg=True, high=150.0)
     from_deg = wt.float("from_deg", required=model in ("constant", "power_law"), default=0.0)
@@ -717,7 +761,7 @@ def load_site(path: str | Path) -> SiteConfig:
         tt.done()
     wt.done()
     wind = WindConfig(model, speed, from_deg, ref, exponent, profile, turbulence,
-                      weather_file, weather_time)
+                      weather_file, weather_time, members_on, window, member_files)
 
     boundary = None
     rg = root.table("range", required=False)

@@ -88,6 +88,12 @@ class Inputs:
     env: flight.Environment
     wind_file: Path | None
     wind_time: str | None = None  # --wind-time, ISO UTC: the instant flown from a weather file
+    # weather members (dispersion.members): what differs between them ("time", "number",
+    # "file"; None without members), the member files (or the weather file) and the window
+    members_kind: str | None = None
+    member_files: tuple = ()
+    wind_window: tuple | None = None
+    nominal_member: str | None = None  # the label of the member the nominal flight flies
 
     @property
     def distributions(self):
@@ -97,12 +103,22 @@ class Inputs:
         d = {"rocket": config.digest(self.rocket), "site": config.digest(self.site)}
         if self.wind_file is not None:
             d["wind"] = hashlib.sha256(self.wind_file.read_bytes()).hexdigest()
+        if self.members_kind is not None:
+            h = hashlib.sha256(repr((self.members_kind, self.wind_window)).encode())
+            for path in self.member_files:
+                h.update(Path(path).read_bytes())
+            d["members"] = h.hexdigest()
         return d
 
 
-def load_inputs(rocket_path=None, site_path=None, wind_file=None, wind_time=None) -> Inputs:
+def load_inputs(rocket_path=None, site_path=None, wind_file=None, wind_time=None,
+                wind_members=None, wind_window=None) -> Inputs:
     """Load rocket, site and optional wind file (``wind_time``: the UTC instant flown from a
-    NetCDF weather file, ISO 8601); ConfigError on anything wrong."""
+    NetCDF weather file, ISO 8601); ConfigError on anything wrong.
+
+    ``wind_members`` (None: off; empty: the weather file's members; else wind files) and
+    ``wind_window`` (``START/END``) draw weather members (:func:`dispersion.members.resolve`);
+    the environment then carries them and ``wind_time`` picks the nominal one."""
     rocket = config.load_rocket(rocket_path or config.default_rocket_path())
     site = config.load_site(site_path or config.default_site_path())
     vehicle = flight.Vehicle.from_config(rocket)
@@ -110,10 +126,26 @@ def load_inputs(rocket_path=None, site_path=None, wind_file=None, wind_time=None
     if wind_time is not None:
         from dispersion.weather import format_time, parse_time
         wind_time = format_time(parse_time(wind_time))
-    env = flight.Environment.from_config(site, wind_path, wind_time)
+    from dispersion import members as members_mod
+    request = members_mod.resolve(site, wind_path, wind_members, wind_window)
+    kind, files, window, loaded = None, (), None, None
+    if request is not None:
+        if wind_time is None and request["weather_file"] is not None and wind_path is None:
+            wind_time = site.wind.time  # the site's instant: the nominal member
+        _, site_air = flight.site_atmosphere(site)
+        found, kind = members_mod.load(site, site_air, weather_file=request["weather_file"],
+                                       files=request["files"], window=request["window"],
+                                       wind_time=wind_time)
+        loaded = (found, members_mod.nominal(request, found, site, wind_time))
+        files = tuple(request["files"] or [request["weather_file"]])
+        window = request["window"]
+        if request["files"] is not None:
+            wind_path = None
+    env = flight.Environment.from_config(site, wind_path, wind_time, members=loaded)
     if env.turbulence_std_mps > 0:
         env = dataclasses.replace(env, turbulence_top_m=turbulence_top(vehicle, env))
-    return Inputs(rocket, site, vehicle, env, wind_path, wind_time)
+    return Inputs(rocket, site, vehicle, env, wind_path, wind_time, kind, files, window,
+                  loaded[1].label if loaded is not None else None)
 
 
 def is_default(path, default) -> bool:
@@ -134,6 +166,12 @@ def describe_inputs(inputs: Inputs) -> list[str]:
         lines.append(f"{what}: {cfg.name}, {cfg.path}{note}")
     if inputs.wind_file is not None:
         lines.append(f"wind: {inputs.wind_file} (--wind, replaces the site's wind)")
+    if inputs.members_kind is not None:
+        env = inputs.env
+        what = {"time": "time steps", "number": "ensemble members", "file": "wind files"}
+        window = f" in {inputs.wind_window[0]}/{inputs.wind_window[1]}" if inputs.wind_window else ""
+        lines.append(f"weather members: {len(env.members)} {what[inputs.members_kind]}{window}, "
+                     f"one per rocket (nominal flight: {inputs.nominal_member})")
     return lines
 
 
@@ -148,7 +186,10 @@ def input_files(inputs: Inputs) -> list[tuple[str, Path]]:
              ("drag_power_off", r.drag.power_off), ("drag_power_on", r.drag.power_on),
              ("wind_profile", s.wind.profile), ("sounding", s.atmosphere.sounding),
              ("weather_file", s.wind.file), ("wind_file", inputs.wind_file))
-    return [(role, Path(path).resolve()) for role, path in files if path is not None]
+    out = [(role, Path(path).resolve()) for role, path in files if path is not None]
+    if inputs.members_kind == "file":  # several wind files, one member each
+        out += [(f"wind_member_{i}", Path(p).resolve()) for i, p in enumerate(inputs.member_files)]
+    return out
 
 
 def copy_inputs(run_dir: Path, inputs: Inputs) -> list[dict]:
@@ -230,11 +271,25 @@ def default_run_id(inputs: Inputs) -> str:
 
 def chunk_rng(entropy: int, k: int) -> np.random.Generator:
     """The generator of chunk k: the k-th child of the root SeedSequence(entropy)."""
-    return np.random.default_rng(np.random.SeedSequence(entropy, spawn_key=(k,)))
+    return np.random.default_rng(chunk_seed(entropy, k))
 
 
 def nominal_values(inputs: Inputs) -> dict[str, float]:
     return flight.nominal_parameters(inputs.vehicle, inputs.env)
+
+
+def chunk_seed(entropy: int, k: int) -> np.random.SeedSequence:
+    """The k-th child of the root SeedSequence(entropy): chunk k's seed."""
+    return np.random.SeedSequence(entropy, spawn_key=(k,))
+
+
+def chunk_members(inputs: Inputs, entropy: int, k: int, first_id: int, n: int):
+    """Each rocket's weather member index in chunk k, or None without members
+    (:func:`dispersion.members.draw`, from a child of chunk k's seed)."""
+    if not inputs.env.members:
+        return None
+    from dispersion import members
+    return members.draw(chunk_seed(entropy, k), first_id, n, len(inputs.env.members))
 
 
 def draw_chunk(inputs: Inputs, entropy: int, k: int, n: int, sampler: str):
@@ -255,12 +310,16 @@ def column_units(inputs: Inputs) -> dict[str, str]:
     units.update({f"landing_{s}_status": "1" for s in flight.SCENARIOS})
     units.update({d.name: {**config.ROCKET_UNCERTAIN, **config.SITE_UNCERTAIN}[d.name]
                   for d in inputs.distributions})
+    if inputs.env.members:
+        units["wind_member"] = "1"
     units.update(flight.OUTPUT_UNITS)
     return units
 
 
-def chunk_table(inputs: Inputs, run_id: str, first_id: int, params, result) -> pa.Table:
-    """The Parquet table of one chunk: ids, status, inputs by name, outputs (SPEC 3.4)."""
+def chunk_table(inputs: Inputs, run_id: str, first_id: int, params, result,
+                member=None) -> pa.Table:
+    """The Parquet table of one chunk: ids, status, inputs by name (and ``wind_member``, the
+    label of each rocket's weather member), outputs (SPEC 3.4)."""
     n = result.status.size
     cols = {"sample_id": pa.array(np.arange(first_id, first_id + n, dtype=np.int64)),
             "status": pa.array(result.status_names().tolist(), type=pa.string())}
@@ -268,6 +327,10 @@ def chunk_table(inputs: Inputs, run_id: str, first_id: int, params, result) -> p
         cols[f"landing_{s}_status"] = pa.array(result.status_names(s).tolist(), type=pa.string())
     for d in inputs.distributions:
         cols[d.name] = pa.array(np.asarray(params[d.name], dtype=np.float64))
+    if member is not None:
+        labels = pa.array([m.label for m in inputs.env.members], type=pa.string())
+        cols["wind_member"] = pa.DictionaryArray.from_arrays(
+            pa.array(member, type=pa.int32()), labels).dictionary_decode()
     for name in flight.OUTPUT_COLUMNS:
         cols[name] = pa.array(np.asarray(result.columns[name], dtype=np.float64))
     meta = {"dispersion.run_id": run_id, "dispersion.version": __version__,
@@ -290,8 +353,9 @@ def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n
     attempt = f"{os.getpid()}-{uuid.uuid4().hex}"
     (samples / f"{ATTEMPT}{k:05d}-{attempt}").touch()
     params, turbulence = draw_chunk(inputs, entropy, k, n, sampler)
-    result = flight.fly(inputs.vehicle, inputs.env, params, turbulence, n=n)
-    table = chunk_table(inputs, run_id, first_id, params, result)
+    member = chunk_members(inputs, entropy, k, first_id, n)
+    result = flight.fly(inputs.vehicle, inputs.env, params, turbulence, n=n, member=member)
+    table = chunk_table(inputs, run_id, first_id, params, result, member)
     # Serialised in memory (a part is a few MB) so that the hash is of exactly the bytes written.
     buf = pa.BufferOutputStream()
     pq.write_table(table, buf, compression="zstd")
@@ -409,6 +473,11 @@ def new_manifest(inputs: Inputs, run_id: str, entropy: int, sampler: str, n: int
         "wind_file": ({"path": str(inputs.wind_file), "sha256": digests["wind"],
                        "time": inputs.wind_time} if inputs.wind_file else None),
         "wind_time": inputs.wind_time,
+        "wind_members": ({"kind": inputs.members_kind, "count": len(inputs.env.members),
+                          "files": [str(p) for p in inputs.member_files],
+                          "window": list(inputs.wind_window) if inputs.wind_window else None,
+                          "nominal": inputs.nominal_member, "sha256": digests["members"]}
+                         if inputs.members_kind is not None else None),
         "nominal": nominal,
         "wind": wind,
         "warnings": list(wind["warnings"]),
@@ -426,6 +495,8 @@ def _check_resume(manifest: dict, inputs: Inputs, path: Path, entropy, sampler, 
               ("site config", manifest["site"]["sha256"], digests["site"]),
               ("wind file", (manifest.get("wind_file") or {}).get("sha256"), digests.get("wind")),
               ("--wind-time", manifest.get("wind_time"), inputs.wind_time),
+              ("weather members (--wind-members, --wind-window)",
+               (manifest.get("wind_members") or {}).get("sha256"), digests.get("members")),
               ("sampler", manifest["sampler"], sampler),
               ("dispersion code (version, sources)",
                (manifest.get("version"), manifest.get("code_sha256")),
@@ -548,7 +619,8 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         run_id: str | None = None, resume: bool = False, sampler: str | None = None,
         wind_file=None, backend: str = "loky", scheduler: str | None = None, report: bool = True,
         progress: bool | None = None, wind_time: str | None = None,
-        until_decided: bool = False, max_outside: float = 1e-3) -> Path:
+        until_decided: bool = False, max_outside: float = 1e-3, wind_members=None,
+        wind_window: str | None = None) -> Path:
     """Fly a Monte Carlo run and write ``out_dir/<run_id>/`` (SPEC 3.4). Returns the run dir.
 
     ``n``, ``chunk_size``, ``sampler`` default to 5000, 4000 and ``random``; when resuming, what
@@ -557,6 +629,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
     directory exists, KeyboardInterrupt (Ctrl-C, and SIGTERM through the CLI's handler) becomes
     RunInterrupted and any other exception (disk full included) RunFailed, both naming the run
     directory; either leaves only complete parts, and ``--resume`` finishes the run.
+    ``wind_members`` and ``wind_window``: weather members (see :func:`load_inputs`).
     """
     if resume and run_id is None:
         raise ConfigError("--resume: needs the --run-id of the run to resume")
@@ -577,7 +650,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
             recorded = (manifest["samples"], manifest["chunk_size"], manifest["sampler"],
                         manifest["rocket"]["path"], manifest["site"]["path"],
                         (manifest.get("wind_file") or {}).get("path"),
-                        manifest.get("wind_time"))
+                        manifest.get("wind_time"), manifest.get("wind_members"))
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ConfigError(f"{manifest_path}: cannot resume: unreadable manifest ({exc!r})") \
                 from None
@@ -588,6 +661,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         site_path = site_path or recorded[4]
         wind_file = wind_file or recorded[5]
         wind_time = wind_time or recorded[6]
+        wind_members, wind_window = _recorded_members(recorded[7], wind_members, wind_window)
     n, chunk_size, sampler = run_sizes(n, chunk_size, sampler, jobs, until_decided)
     if backend not in ("loky", "dask"):
         raise ConfigError(f"--backend: {backend!r} is not one of loky, dask")
@@ -597,7 +671,8 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         raise ConfigError("--scheduler: only used with --backend dask")
     if scheduler is not None:
         _probe_scheduler(scheduler)
-    inputs = load_inputs(rocket_path, site_path, wind_file, wind_time)
+    inputs = load_inputs(rocket_path, site_path, wind_file, wind_time, wind_members,
+                         wind_window)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError(f"{out_dir}: --out is not a directory")
@@ -681,6 +756,15 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
             from dispersion import report as report_mod
             report_mod.write_report(run_dir, summary)
         return run_dir
+
+
+def _recorded_members(recorded, wind_members, wind_window):
+    """The weather-member flags of a resumed run: those given, else the manifest's."""
+    if not recorded or wind_members is not None:
+        return wind_members, wind_window
+    files = recorded["files"] if recorded["kind"] == "file" else []
+    window = recorded.get("window")
+    return files, wind_window or ("/".join(window) if window else None)
 
 
 @contextlib.contextmanager

@@ -262,6 +262,14 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
     """
     site, env, wind_file, wind_time = _unpack(inputs, env, wind_file, wind_time)
     w = site.wind
+    members_kind = getattr(inputs, "members_kind", None)
+    number = None
+    if members_kind == "file":  # the nominal flight flies the first member file
+        wind_file = inputs.member_files[0]
+    elif members_kind is not None and wind_time is None:  # the first time step (and number)
+        wind_time, number = env.members[0].record["time"], env.members[0].record["number"]
+    elif members_kind is not None:
+        number = env.members[0].record["number"]
     if wind_file is not None:
         source, path = "file", Path(wind_file)
         kind = ("profile" if path.suffix.lower() == ".csv" else
@@ -283,13 +291,23 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
         station = _station(wind_mod.load_wyoming(path))
     elif kind == "reanalysis":
         weather = weather_mod.read_profile(path, site.latitude_deg, site.longitude_deg,
-                                           site.elevation_m, wind_time).record()
+                                           site.elevation_m, wind_time, number).record()
         wind_time = weather["time"]  # the file's one step when no time was given
     block = {"description": description(site, wind_file, wind_time), "source": source,
              "kind": kind, "path": str(path) if path is not None else None, "sha256": sha,
              "station": station, "weather": weather, "header": header, "top_agl_m": top,
              "bottom_agl_m": bottom,
              "profile": _profile(env, _sample_heights(apogee_agl_m, top)), "warnings": []}
+    if members_kind is not None:
+        from dispersion import members
+
+        block["members"] = members.manifest_block(
+            env, members_kind, block["profile"]["height_agl_m"], window=inputs.wind_window,
+            nominal=inputs.nominal_member)
+        block["description"] = (f"{len(env.members)} weather members ("
+                                f"{ {'time': 'time steps', 'number': 'ensemble members', 'file': 'wind files'}[members_kind]}"
+                                f") of {', '.join(Path(x).name for x in block['members']['sources'])}, "
+                                f"one per rocket; nominal: {inputs.nominal_member}")
 
     warnings = block["warnings"]
     lat, lon = (station or {}).get("latitude_deg"), (station or {}).get("longitude_deg")

@@ -18,14 +18,15 @@ from dispersion.flight.state import (BOOST, COAST, DESCENT, DONE, INVALID_INPUT,
                                      STATUS_NAMES, Rows)
 from dispersion.flight.stepper import (DEFAULT_SCHEDULE, RK4, RK38, ButcherTableau,
                                        StepSchedule, rk_step)
-from dispersion.flight.vehicle import (Chute, Environment, Vehicle, nominal_parameters,
-                                       wind_from_file)
+from dispersion.flight.vehicle import (Chute, Environment, Vehicle, WindMember,
+                                       nominal_parameters, site_atmosphere, wind_from_file)
 
 __all__ = [
     "BOOST", "COAST", "DESCENT", "DONE", "INVALID_INPUT", "MAX_TIME", "NO_LIFTOFF",
     "NONFINITE", "OK", "PHASE_NAMES", "RAIL", "SCENARIOS", "STATUS_NAMES", "Rows",
     "DEFAULT_SCHEDULE", "RK4", "RK38", "ButcherTableau", "StepSchedule", "rk_step",
-    "Chute", "Environment", "Vehicle", "nominal_parameters", "wind_from_file",
+    "Chute", "Environment", "Vehicle", "WindMember", "nominal_parameters", "site_atmosphere",
+    "wind_from_file",
     "PointMassForces", "MAX_BATCH", "OUTPUT_COLUMNS", "OUTPUT_UNITS", "Flight", "FlightResult",
     "fly",
 ]

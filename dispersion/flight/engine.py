@@ -91,13 +91,17 @@ class Flight:
     params : dict of name -> array_like, shape (N,) or scalar
         Per-rocket values by uncertainty name (SPEC 3.2, 3.3); missing names are nominal.
     turbulence : (east, north) arrays of shape (N, K) on ``env.turbulence_grid()``, optional
+    member : array_like of int, shape (N,), optional
+        Each rocket's weather member, an index into ``env.members``: the rocket flies that
+        member's wind and air (:meth:`Environment.member_tables`). None: ``env``'s own profile.
     schedule : StepSchedule
     record : bool
         Keep every step's state of every row (for one nominal flight; costly for many).
     """
 
     def __init__(self, vehicle: Vehicle, env: Environment, params=None, turbulence=None,
-                 schedule: StepSchedule = DEFAULT_SCHEDULE, record: bool = False, n=None):
+                 schedule: StepSchedule = DEFAULT_SCHEDULE, record: bool = False, n=None,
+                 member=None):
         params = dict(params or {})
         if n is None:
             n = max([np.size(v) for v in params.values()] + [1])
@@ -105,11 +109,14 @@ class Flight:
         self.p = full_parameters(vehicle, env, params, n)
         self.given = tuple(params)
         self.turbulence = turbulence
+        self.member = None if member is None else _member_indices(member, env, n)
+        members = self.member is not None
         self.attitude = vehicle.attitude == "dynamic"
         model = AttitudeForces if self.attitude else PointMassForces
-        self.forces = model(vehicle, env, turbulence, n)
+        self.forces = model(vehicle, env, turbulence, n, members)
         # what the attitude model's rows become once every one hangs under a canopy
-        self._point_mass = PointMassForces(vehicle, env, turbulence, n) if self.attitude else None
+        self._point_mass = (PointMassForces(vehicle, env, turbulence, n, members)
+                            if self.attitude else None)
         # the rocket is free when its upper rail button clears the rail's top (SPEC 2)
         self.rail_travel = env.rail_length_m - vehicle.rail_button_m
         self.record = record
@@ -426,6 +433,8 @@ class Flight:
             "rail_u": np.sin(el), "wind_cos": np.cos(off), "wind_sin": np.sin(off),
             "t_burn": t_burn,
         }
+        if self.member is not None:
+            arrays["member"] = self.member.copy()
         for k in (1, 2):
             arrays.update({f"open{k}": np.full(n, np.inf), f"cds{k}": np.zeros(n),
                            f"infl{k}": np.zeros(n), f"trig{k}": np.full(n, np.nan),
@@ -526,6 +535,8 @@ class Flight:
                    "rail_e": np.cos(el) * np.sin(az), "rail_n": np.cos(el) * np.cos(az),
                    "rail_u": np.sin(el), "wind_cos": np.cos(off), "wind_sin": np.sin(off),
                    "t_burn": self.vehicle.motor.burn_time_s * p["burn_time_scale"][reached]}
+            if self.member is not None:
+                arr["member"] = self.member[reached]
             for name in ("thrust_scale", "burn_time_scale", "cd_scale", "dry_mass_kg",
                          "wind_speed_scale"):
                 arr[name] = p[name][reached]
@@ -689,9 +700,23 @@ class Flight:
 MAX_BATCH = 8192
 
 
+def _member_indices(member, env, n):
+    """Rockets' member indices as an intp array of shape (n,), each naming one of
+    ``env.members``; ValueError otherwise."""
+    m = np.asarray(member)
+    if not env.members:
+        raise ValueError("member indices given, but the environment has no weather members")
+    if m.shape != (n,) or not np.issubdtype(m.dtype, np.integer):
+        raise ValueError(f"member must be {n} integers, got {m.dtype} of shape {m.shape}")
+    if m.size and (m.min() < 0 or m.max() >= len(env.members)):
+        raise ValueError(f"member indices must lie in 0..{len(env.members) - 1}")
+    return m.astype(np.intp)
+
+
 def fly(vehicle, env, params=None, turbulence=None, schedule=DEFAULT_SCHEDULE, record=False,
-        n=None, max_batch: int = MAX_BATCH) -> FlightResult:
-    """Fly N rockets (see :class:`Flight`) and return their outputs.
+        n=None, max_batch: int = MAX_BATCH, member=None) -> FlightResult:
+    """Fly N rockets (see :class:`Flight`; ``member``: each rocket's weather member) and
+    return their outputs.
 
     N above ``max_batch`` is flown in consecutive batches whose outputs are concatenated; the
     working arrays, about 2 kB per rocket, never hold more than one batch.
@@ -700,13 +725,15 @@ def fly(vehicle, env, params=None, turbulence=None, schedule=DEFAULT_SCHEDULE, r
     if n is None:
         n = max([np.size(v) for v in params.values()] + [1])
     if n <= max_batch or record:
-        return Flight(vehicle, env, params, turbulence, schedule, record, n).run()
+        return Flight(vehicle, env, params, turbulence, schedule, record, n, member).run()
     parts = []
     for lo in range(0, n, max_batch):
         sl = slice(lo, min(lo + max_batch, n))
         sub = {k: (np.asarray(v)[sl] if np.ndim(v) else v) for k, v in params.items()}
         turb = None if turbulence is None else tuple(np.asarray(x)[sl] for x in turbulence)
-        parts.append(Flight(vehicle, env, sub, turb, schedule, False, sl.stop - lo).run())
+        mem = None if member is None else np.asarray(member)[sl]
+        parts.append(Flight(vehicle, env, sub, turb, schedule, False, sl.stop - lo,
+                            mem).run())
     return FlightResult({k: np.concatenate([p.columns[k] for p in parts]) for k in
                          parts[0].columns},
                         np.concatenate([p.status for p in parts]), None,

@@ -17,14 +17,35 @@ from dispersion import aero, gravity, wind as wind_mod
 from dispersion.flight.state import DONE, RAIL, Rows
 
 
+_MEMBER_ARRAYS: dict = {}
+
+
+def _member_arrays(env, rows):
+    """Flat value and slope arrays of the members' tables for the quantities ``rows``: member
+    m's node i at m * nodes + i (the slope 0 at each member's last node), cached per process
+    with the tables themselves."""
+    key = (env._member_key(), rows)
+    got = _MEMBER_ARRAYS.get(key)
+    if got is None:
+        tables = env.member_tables()
+        values = [np.ascontiguousarray(tables[:, r].ravel()) for r in rows]
+        slopes = [np.concatenate([np.diff(tables[:, r], axis=1),
+                                  np.zeros((tables.shape[0], 1))], axis=1).ravel()
+                  for r in rows]
+        _MEMBER_ARRAYS.clear()
+        got = _MEMBER_ARRAYS[key] = (values, slopes)
+    return got
+
+
 class PointMassForces:
     """Forces of the point-mass model, built once per flight (state: east, north, up [m] and
     their rates [m/s], shape (6, M))."""
 
     size = 6
 
-    def __init__(self, vehicle, env, turbulence=None, n=1):
+    def __init__(self, vehicle, env, turbulence=None, n=1, members=False):
         self.vehicle, self.env = vehicle, env
+        self.members = bool(members)
         self.turbulence = turbulence
         if turbulence is not None:
             self.turb_grid = env.turbulence_grid()
@@ -40,28 +61,39 @@ class PointMassForces:
             self._turb_k = k
         self._lat = math.radians(env.latitude_deg)
         self._coriolis = env.coriolis
-        self._inv_dh = 1.0 / env.grid_step_m
-        self._nh = env.table.shape[1]
         # one contiguous value and slope array per quantity: `take` on 1-D arrays is the
         # cheapest gather numpy has (5x a 2-D fancy index here)
         # Looked up: density, speed of sound, wind east, wind north, and the viscosity only for
         # a drag model that uses the Reynolds number. Gravity is exactly quadratic in height
         # (the WGS84 free-air form), so it is evaluated, not looked up.
         self._needs_reynolds = not isinstance(vehicle.drag, aero.TableDrag)
-        rows = [0, 1, 4, 5] + ([2] if self._needs_reynolds else [])
-        self._tab = [np.ascontiguousarray(env.table[r]) for r in rows]
-        self._slope = [np.ascontiguousarray(np.append(np.diff(env.table[r]), 0.0)) for r in rows]
+        rows = (0, 1, 4, 5) + ((2,) if self._needs_reynolds else ())
+        if self.members:
+            # weather members: every member's table end to end, a row's member picking its
+            # stretch (lookup's `member`); each rocket costs an index, not a copy of a profile
+            self._inv_dh = 1.0 / env.member_step_m
+            self._tab, self._slope = _member_arrays(env, rows)
+            self._nh = env.member_tables().shape[2]
+        else:
+            self._inv_dh = 1.0 / env.grid_step_m
+            self._nh = env.table.shape[1]
+            self._tab = [np.ascontiguousarray(env.table[r]) for r in rows]
+            self._slope = [np.ascontiguousarray(np.append(np.diff(env.table[r]), 0.0))
+                           for r in rows]
         h3 = np.array([0.0, 0.5, 1.0]) * env.grid_top_m
         g3 = np.interp(h3, env.grid(), env.table[3])
         self._gravity = np.polyfit(h3, g3, 2)  # [C, B, A]: g = A + h (B + C h)
 
-    def lookup(self, up):
-        """Environment at heights ``up`` [m]: rho, a, wind_e, wind_n (and mu, if needed)."""
+    def lookup(self, up, member=None):
+        """Environment at heights ``up`` [m]: rho, a, wind_e, wind_n (and mu, if needed);
+        ``member`` (the rows' member indices) with weather members, else None."""
         x = np.clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
         # A NaN height (a rocket gone non-finite within a stage) must not index out of the
         # table: fmax sends it to row 0 and f = x - i keeps it NaN, so the row ends `nonfinite`.
         i = np.fmax(x, 0.0).astype(np.intp)
         f = x - i
+        if member is not None:
+            i += member * self._nh
         return [v.take(i) + f * s.take(i) for v, s in zip(self._tab, self._slope)]
 
     def turbulence_at(self, up, rocket):
@@ -115,7 +147,7 @@ class PointMassForces:
         """
         a = rows.a
         v = y[3:6]
-        looked = self.lookup(y[2])
+        looked = self.lookup(y[2], a["member"] if self.members else None)
         rho, sound, we, wn = looked[:4]
         we, wn = wind_mod.turn(we, wn, a["wind_speed_scale"], a["wind_cos"], a["wind_sin"])
         if self.turbulence is not None:
@@ -227,8 +259,8 @@ class AttitudeForces(PointMassForces):
 
     size = 12
 
-    def __init__(self, vehicle, env, turbulence=None, n=1):
-        super().__init__(vehicle, env, turbulence, n)
+    def __init__(self, vehicle, env, turbulence=None, n=1, members=False):
+        super().__init__(vehicle, env, turbulence, n, members)
         self.stability, self.mass_model = vehicle.stability, vehicle.mass_model
         self.area = vehicle.reference_area_m2
         self.diameter = vehicle.diameter_m

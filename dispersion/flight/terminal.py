@@ -69,21 +69,28 @@ class TerminalDescent:
 
     def __init__(self, forces, env, cell_m: float, top_m: float):
         self.forces = forces
-        dh = env.grid_step_m
-        nh = min(int(math.ceil(top_m / dh)) + 2, env.table.shape[1])
-        h = env.grid()[:nh]
+        self.members = forces.members
+        if self.members:  # one table per weather member, end to end (see PointMassForces)
+            dh, tables, grid = env.member_step_m, env.member_tables(), env.member_grid()
+        else:
+            dh, tables, grid = env.grid_step_m, env.table[None], env.grid()
+        nh = min(int(math.ceil(top_m / dh)) + 2, tables.shape[2])
+        h = grid[:nh]
         c2, c1, c0 = forces._gravity
         g = c0 + h * (c1 + c2 * h)
-        rho, we, wn = env.table[0, :nh], env.table[4, :nh], env.table[5, :nh]
+        rho, we, wn = tables[:, 0, :nh], tables[:, 4, :nh], tables[:, 5, :nh]
         q = np.sqrt(rho / g)
         # integrands q = sqrt(rho / g), h q, w_e q, w_n q and their integrals from the ground,
         # each the exact integral of the integrand's linear interpolation between nodes
-        f = np.stack([q, h * q, we * q, wn * q])
-        cum = np.concatenate([np.zeros((4, 1)),
-                              np.cumsum(0.5 * dh * (f[:, 1:] + f[:, :-1]), axis=1)], axis=1)
-        values = np.concatenate([np.stack([rho, we, wn]), cum, f])  # (11, K)
-        slopes = np.concatenate([np.diff(values, axis=1), np.zeros((11, 1))], axis=1)
-        self._values, self._slopes = np.ascontiguousarray(values), np.ascontiguousarray(slopes)
+        f = np.stack([q, h * q, we * q, wn * q])  # (4, members, K)
+        cum = np.concatenate([np.zeros(f.shape[:2] + (1,)),
+                              np.cumsum(0.5 * dh * (f[..., 1:] + f[..., :-1]), axis=2)], axis=2)
+        values = np.concatenate([np.stack([rho, we, wn]), cum, f])  # (11, members, K)
+        slopes = np.concatenate([np.diff(values, axis=2), np.zeros(values.shape[:2] + (1,))],
+                                axis=2)
+        # member m's node i at column m * K + i
+        self._values = np.ascontiguousarray(values.reshape(11, -1))
+        self._slopes = np.ascontiguousarray(slopes.reshape(11, -1))
         self._inv_dh, self._dh, self._nh = 1.0 / dh, dh, h.size
         step = cell_m
         if forces.turbulence is not None:  # every turbulence node is a boundary
@@ -94,26 +101,32 @@ class TerminalDescent:
         self.boundaries = np.unique(np.concatenate([[0.0], near, nodes]))
         self._lat = math.radians(env.latitude_deg)
 
-    def _at(self, up):
-        """Table quantities at heights ``up`` [m]: rho, w_e, w_n (linear) and the cumulative
-        integrals of q, h q, w_e q, w_n q from the ground."""
+    def _index(self, up, a):
+        """Table column and fraction of heights ``up`` [m] (in the row's member's table)."""
         x = np.clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
         i = np.fmax(x, 0.0).astype(np.intp)  # a NaN height stays NaN through f
         f = x - i
+        if self.members:
+            i += a["member"] * self._nh
+        return i, f
+
+    def _at(self, up, a):
+        """Table quantities at heights ``up`` [m]: rho, w_e, w_n (linear) and the cumulative
+        integrals of q, h q, w_e q, w_n q from the ground."""
+        i, f = self._index(up, a)
         v = self._values.take(i, axis=1)
         s = self._slopes.take(i, axis=1)
         lin = v[:3] + f * s[:3]
         cum = v[3:7] + (self._dh * f) * (v[7:] + (0.5 * f) * s[7:])
         return lin, cum
 
-    def _sink(self, up, rho, kk, g_eff):
+    def _sink(self, up, rho, kk, g_eff, a):
         """Quasi-steady sink rate u(h) [m/s], its g_eff-to-g factor, and g at ``up``."""
         c2, c1, c0 = self.forces._gravity
         g = c0 + up * (c1 + c2 * up)
         vt2 = g_eff / kk
         # d ln v_t / dh from the table's density slope and gravity's quadratic
-        x = np.clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
-        i = np.fmax(x, 0.0).astype(np.intp)
+        i, _ = self._index(up, a)
         drho = self._slopes[0].take(i) * self._inv_dh
         dlnvt = 0.5 * ((c1 + 2.0 * c2 * up) / g - drho / rho)
         eps = vt2 / (2.0 * g_eff) * dlnvt
@@ -134,10 +147,10 @@ class TerminalDescent:
     def start(self, y, a):
         """The vertical transient delta [m/s] of rows entering the terminal phase."""
         up = y[2]
-        lin, _ = self._at(up)
+        lin, _ = self._at(up, a)
         kk = 0.5 * lin[0] * a["c_to"] / a["dry_mass_kg"]
         g_eff = self._g_eff(up, y[3])
-        u, _ = self._sink(up, lin[0], kk, g_eff)
+        u, _ = self._sink(up, lin[0], kk, g_eff, a)
         return -y[5] - u
 
     def _g_eff(self, up, v_east):
@@ -160,13 +173,13 @@ class TerminalDescent:
         h1 = np.maximum(self.boundaries[np.maximum(j, 0)], stop)
         ended = h1 <= stop
         ds = h0 - h1
-        lin0, cum0 = self._at(h0)
-        lin1, cum1 = self._at(h1)
+        lin0, cum0 = self._at(h0, a)
+        lin1, cum1 = self._at(h1, a)
         half_k = 0.5 * a["c_to"] / a["dry_mass_kg"]  # k / rho = CdS / (2 m) [m^2/kg]
         kk0, kk1 = half_k * lin0[0], half_k * lin1[0]
         g0, g1 = self._g_eff(h0, ve0), self._g_eff(h1, ve0)
-        us0, phi0 = self._sink(h0, lin0[0], kk0, g0)
-        us1, phi1 = self._sink(h1, lin1[0], kk1, g1)
+        us0, phi0 = self._sink(h0, lin0[0], kk0, g0, a)
+        us1, phi1 = self._sink(h1, lin1[0], kk1, g1, a)
         we0, wn0, te0, tn0 = self.wind(h0, lin0[1], lin0[2], a)
         we1, wn1, te1, tn1 = self.wind(h1, lin1[1], lin1[2], a)
         kk = 0.5 * (kk0 + kk1)  # 1 / L [1/m]

@@ -5,6 +5,7 @@ per-rocket parameter the uncertainty tables may vary.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -208,6 +209,29 @@ def _stability_inputs(cfg: RocketConfig, motor: motor_mod.Motor):
 
 
 @dataclass(frozen=True, eq=False)
+class WindMember:
+    """One weather member: a whole profile of wind and air that some rockets fly.
+
+    ``label`` names it in the Parquet column ``wind_member`` and the report (a time, ``time
+    #number`` for an ensemble member, or a file name); ``record`` holds JSON-ready facts for the
+    manifest (a weather file's :meth:`~dispersion.weather.Profile.record`, or the file read).
+    """
+
+    label: str
+    atmosphere: atmosphere.Atmosphere
+    wind: wind_mod.WindProfile
+    record: dict = field(default_factory=dict)
+
+
+#: Spacings the member tables may take [m], coarsest first (see Environment.member_step_m)
+MEMBER_STEPS_M = (10.0, 5.0, 2.0, 1.0)
+
+# member tables built in this process, by content (a worker unpickles a new Environment for
+# every chunk; the tables are rebuilt only when the members differ)
+_MEMBER_TABLES: dict = {}
+
+
+@dataclass(frozen=True, eq=False)
 class Environment:
     """The air and gravity over the pad, tabulated once on a uniform grid of height AGL.
 
@@ -236,49 +260,108 @@ class Environment:
     turbulence_top_m: float = 30000.0
     gravity_override_mps2: float | None = None  # tests: constant gravity
     coriolis: bool = True
+    members: tuple = ()  # WindMember, ...: one profile per member (the weather as uncertainty)
     table: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
-        h = self.grid()
-        temperature, _, rho = self.atmosphere.state(self.elevation_m + h)
+        object.__setattr__(self, "table", self._table(self.atmosphere, self.wind, self.grid()))
+
+    def _table(self, atmos, wind, h):
+        """Rows rho [kg/m^3], speed of sound [m/s], viscosity [Pa s], gravity [m/s^2], wind east
+        and north [m/s] at heights ``h`` AGL [m]: shape (6, h.size)."""
+        temperature, _, rho = atmos.state(self.elevation_m + h)
         g = (np.full_like(h, self.gravity_override_mps2) if self.gravity_override_mps2 is not None
              else gravity.normal_gravity(math.radians(self.latitude_deg), self.elevation_m + h))
-        we, wn = self.wind.east_north(h)
-        table = np.stack([rho, atmosphere.speed_of_sound(temperature),
-                          atmosphere.dynamic_viscosity(temperature), g, we, wn])
-        object.__setattr__(self, "table", np.ascontiguousarray(table))
+        we, wn = wind.east_north(h)
+        return np.ascontiguousarray(np.stack([
+            rho, atmosphere.speed_of_sound(temperature),
+            atmosphere.dynamic_viscosity(temperature), g, we, wn]))
 
     def grid(self) -> np.ndarray:
         n = int(round(self.grid_top_m / self.grid_step_m)) + 1
         return np.arange(n) * self.grid_step_m
 
+    @property
+    def member_step_m(self) -> float:
+        """Spacing of the member tables [m]: 10 m, or the coarsest of 5, 2, 1 m that is no
+        wider than the closest two nodes of any member's wind.
+
+        A member's wind and air are piecewise linear (wind) or smooth (air) between its levels,
+        and a table's linear interpolation reproduces them exactly between nodes; only a cell
+        holding a level departs, by at most a quarter of the slope change times the cell. Wind
+        files' levels lie tens to hundreds of metres apart (ERA5's 25 hPa near the ground is
+        about 220 m), so 10 m loses nothing the 1 m grid of the power law needs there, and keeps
+        44 members' tables at 18 MB and 40 ms to build. Density on 10 m: relative error
+        (dh / H)^2 / 8 ~ 2e-7 (scale height H ~ 8.4 km).
+        """
+        closest = min((float(np.min(np.diff(m.wind.altitude_agl_m)))
+                       for m in self.members if m.wind.altitude_agl_m.size > 1),
+                      default=math.inf)
+        return next((s for s in MEMBER_STEPS_M if s <= closest), MEMBER_STEPS_M[-1])
+
+    def member_grid(self) -> np.ndarray:
+        """Heights AGL of the member tables' nodes, to ``grid_top_m`` [m]."""
+        step = self.member_step_m
+        return np.arange(int(round(self.grid_top_m / step)) + 1) * step
+
+    def member_tables(self) -> np.ndarray:
+        """The members' tables on :meth:`member_grid`, rows as :attr:`table`: shape
+        (members, 6, nodes), built once per process for a given set of members (read-only)."""
+        if not self.members:
+            raise ValueError("this environment has no weather members")
+        key = self._member_key()
+        tables = _MEMBER_TABLES.get(key)
+        if tables is None:
+            h = self.member_grid()
+            tables = np.stack([self._table(m.atmosphere, m.wind, h) for m in self.members])
+            tables.setflags(write=False)
+            _MEMBER_TABLES.clear()  # one run's members at a time
+            _MEMBER_TABLES[key] = tables
+        return tables
+
+    def _member_key(self) -> str:
+        digest = hashlib.sha256(repr((self.latitude_deg, self.elevation_m, self.grid_top_m,
+                                      self.gravity_override_mps2, self.member_step_m)).encode())
+        for m in self.members:
+            digest.update(m.label.encode())
+            at, w = m.atmosphere, m.wind
+            for x in (at.level_altitude_m, at.level_temperature_k, at.level_pressure_pa,
+                      np.array([at.ground_temperature_k, at.ground_pressure_pa]),
+                      w.altitude_agl_m, w.east_mps, w.north_mps):
+                digest.update(np.ascontiguousarray(x, dtype=float).tobytes())
+        return digest.hexdigest()
+
     @classmethod
-    def from_config(cls, site: SiteConfig, wind_file=None, wind_time=None) -> "Environment":
+    def from_config(cls, site: SiteConfig, wind_file=None, wind_time=None,
+                    members=None) -> "Environment":
         """The site's atmosphere and wind; ``wind_file`` (CSV profile, Wyoming sounding or
         NetCDF weather file) replaces the wind, and for a sounding or weather file also
         temperature and pressure. ``wind_time`` (ISO UTC) is the instant flown from a weather
         file, the ``--wind`` one or else the site's ``[wind] model = "reanalysis"`` (where it
-        replaces the site's ``time``); ConfigError when there is no weather file to use it."""
+        replaces the site's ``time``); ConfigError when there is no weather file to use it.
+
+        ``members``: (tuple of WindMember, nominal WindMember) for a run drawing weather members
+        (:mod:`dispersion.members`); the nominal member's wind and air are the environment's
+        own, and the wind file and time are not read again here."""
         atmos_cfg, wind_cfg = site.atmosphere, site.wind
         reanalysis = wind_file is None and wind_cfg.model == "reanalysis"
-        if wind_time is not None and not reanalysis and (
+        if wind_time is not None and not reanalysis and members is None and (
                 wind_file is None or not weather.is_weather_file(wind_file)):
             raise ConfigError(f"--wind-time {wind_time}: only used with a NetCDF weather file "
                               f"(--wind FILE.nc, or a site with [wind] model = \"reanalysis\")")
-        sounding = None
-        if atmos_cfg.model == "sounding":
-            sounding = wind_mod.load_wyoming(atmos_cfg.sounding)
-            atmos = atmosphere.Atmosphere.from_sounding(sounding, site.elevation_m)
-        else:
-            atmos = atmosphere.Atmosphere.standard(site.elevation_m, atmos_cfg.ground_temperature_k,
-                                                   atmos_cfg.ground_pressure_pa)
-        if wind_file is not None or reanalysis:
+        sounding, atmos = site_atmosphere(site)
+        if members is not None:
+            wind, atmos = members[1].wind, members[1].atmosphere
+        elif wind_file is not None or reanalysis:
             wind, override = wind_from_file(
                 wind_file if wind_file is not None else wind_cfg.file, site.elevation_m,
                 latitude_deg=site.latitude_deg, longitude_deg=site.longitude_deg,
                 time=wind_time if (wind_time is not None or not reanalysis) else wind_cfg.time)
             if override is not None:
                 atmos = atmosphere.Atmosphere.from_sounding(override, site.elevation_m)
+        elif wind_cfg.model == "members":
+            raise ConfigError(f"{site.path}: [wind] model = \"members\" needs its members "
+                              f"loaded (dispersion.members.load)")
         elif wind_cfg.model == "constant":
             wind = wind_mod.constant(wind_cfg.speed_mps, wind_cfg.from_deg)
         elif wind_cfg.model == "power_law":
@@ -293,7 +376,8 @@ class Environment:
                    site.launch.rail_length_m, site.launch.elevation_deg, site.launch.azimuth_deg,
                    atmos, wind,
                    turbulence_std_mps=turb.std_mps if turb else 0.0,
-                   turbulence_length_m=turb.correlation_length_m if turb else 0.0)
+                   turbulence_length_m=turb.correlation_length_m if turb else 0.0,
+                   members=tuple(members[0]) if members is not None else ())
 
     def turbulence_grid(self) -> np.ndarray:
         """Altitudes AGL at which per-rocket turbulence is drawn: 1/8 of the correlation length,
@@ -303,6 +387,16 @@ class Environment:
             return np.zeros(0)
         step = min(50.0, self.turbulence_length_m / 8.0)
         return np.arange(int(math.ceil(self.turbulence_top_m / step)) + 1) * step
+
+
+def site_atmosphere(site: SiteConfig):
+    """(Sounding or None, Atmosphere): the site's own air, from its ``[atmosphere]`` table."""
+    cfg = site.atmosphere
+    if cfg.model == "sounding":
+        sounding = wind_mod.load_wyoming(cfg.sounding)
+        return sounding, atmosphere.Atmosphere.from_sounding(sounding, site.elevation_m)
+    return None, atmosphere.Atmosphere.standard(site.elevation_m, cfg.ground_temperature_k,
+                                                cfg.ground_pressure_pa)
 
 
 def wind_from_file(path, ground_elevation_m, *, latitude_deg=None, longitude_deg=None,
