@@ -338,9 +338,26 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
     top_warning = coverage_warning(block, apogee_agl_m)
     if top_warning is not None:
         warnings.append(top_warning)
+    if members_kind is not None:
+        short = _members_below(env.members, apogee_agl_m)
+        if short:
+            warnings.append(
+                f"the wind data of {len(short)} of the {len(env.members)} weather members stop "
+                f"below the apogee of {float(apogee_agl_m):.0f} m (above their top the wind is "
+                f"held at its top value): {', '.join(short)}")
     if weather is not None:
         block["description"] += _grid_text(weather)
     return block
+
+
+def _members_below(members, apogee_agl_m, shown=5) -> list[str]:
+    """``label (top m)`` of the members whose wind data stop below the apogee (at most
+    ``shown``, then ``and N more``)."""
+    if not _finite(apogee_agl_m):
+        return []
+    short = [f"{m.label} ({float(m.wind.altitude_agl_m[-1]):.0f} m)" for m in members
+             if m.wind.altitude_agl_m[-1] < float(apogee_agl_m)]
+    return short[:shown] + ([f"and {len(short) - shown} more"] if len(short) > shown else [])
 
 
 def _grid_text(weather) -> str:

@@ -322,3 +322,33 @@ def test_draw_function_is_balanced_over_any_split():
     m = members.draw(ss, 0, 100, 7)
     assert np.bincount(m, minlength=7).tolist() == [15, 15, 14, 14, 14, 14, 14]
     assert sorted(m.tolist()) == sorted((np.arange(100) % 7).tolist())
+
+
+def test_members_whose_data_stop_below_the_apogee_are_named(tmp_path):
+    low = tmp_path / "low.csv"
+    low.write_text("altitude_m,speed_mps,from_deg\n0,3,0\n800,6,10\n")
+    high = tmp_path / "high.csv"
+    high.write_text("altitude_m,speed_mps,from_deg\n0,3,0\n9000,6,10\n")
+    from dispersion import windinfo
+    inputs = runner.load_inputs(ROCKET, site_file(tmp_path), None, None, [high, low])
+    warnings = windinfo.describe(inputs, 3000.0)["warnings"]
+    line = [w for w in warnings if "weather members" in w]
+    assert len(line) == 1 and "1 of the 2" in line[0] and "low.csv (800 m)" in line[0]
+    assert "high.csv" not in line[0]
+
+
+def test_members_combine_with_turbulence(tmp_path):
+    wind = (f'model = "reanalysis"\nfile = "{EUROC23.as_posix()}"\nmembers = true\n'
+            f'window = "{WINDOW}"\n[wind.turbulence]\nstd_mps = 2.0\ncorrelation_length_m = 200.0')
+    gusty = runner.load_inputs(ROCKET, site_file(tmp_path, wind, name="gusty.toml"))
+    calm = runner.load_inputs(ROCKET, site_file(tmp_path), EUROC23, None, [], WINDOW)
+    n = 16
+    pg, tg = runner.draw_chunk(gusty, 4, 0, n, "random")
+    pc, tc = runner.draw_chunk(calm, 4, 0, n, "random")
+    member = runner.chunk_members(gusty, 4, 0, 0, n)
+    np.testing.assert_array_equal(member, runner.chunk_members(calm, 4, 0, 0, n))
+    a = flight.fly(gusty.vehicle, gusty.env, pg, tg, n=n, member=member).columns
+    b = flight.fly(calm.vehicle, calm.env, pc, None, n=n, member=member).columns
+    d = np.hypot(a["landing_main_east_m"] - b["landing_main_east_m"],
+                 a["landing_main_north_m"] - b["landing_main_north_m"])
+    assert np.all(np.isfinite(d)) and np.median(d) > 5.0
