@@ -27,11 +27,13 @@ matplotlib.use("Agg")  # headless: the report never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 
 from dispersion import __version__, config, export, stats, wind  # noqa: E402
 
 RAIL_EXIT_MIN_MPS = 15.0
 MAP_POINTS = 2000  # scatter points drawn per map (every k-th rocket), keeps rendering fast
+_MEMBER_COLOR = "#6a1b9a"  # the weather members' mean landing points and their ellipse
 _ELLIPSE_STYLE = {0.5: (":", 1.2), 0.9: ("-.", 1.2), 0.95: ("--", 1.4), 0.99: ("-", 1.6)}
 
 __all__ = ["write_report", "render_figures", "RAIL_EXIT_MIN_MPS"]
@@ -125,7 +127,9 @@ def _square_limits(xs, ys, margin=0.08, min_half=50.0):
     return (cx - half, cx + half), (cy - half, cy + half)
 
 
-def _draw_map(ax, blk, pts, bnd, color, xlim, ylim, title):
+def _draw_map(ax, blk, pts, bnd, color, xlim, ylim, title, members=None):
+    """One landing map; ``members`` (``summary["wind_members"]["landing"][s]``, member runs
+    only) adds each weather member's mean landing point and their 1-sigma ellipse."""
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
     span = xlim[1] - xlim[0]
@@ -164,6 +168,8 @@ def _draw_map(ax, blk, pts, bnd, color, xlim, ylim, title):
     e, n = _outline(blk["three_sigma"])
     ax.plot(e, n, color="black", lw=2.0, zorder=5)
     ax.plot(blk["center_east_m"], blk["center_north_m"], marker="X", ms=9, color="black", mec="white", zorder=6, ls="none")
+    if members:
+        _draw_member_means(ax, members)
     ax.plot(0, 0, marker="^", ms=10, color="#111111", mec="white", zorder=7, ls="none")
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
@@ -183,14 +189,37 @@ def _draw_map(ax, blk, pts, bnd, color, xlim, ylim, title):
             bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85))
 
 
-def _map_figure(s, blk, pts, bnd):
+def _member_means(members):
+    """The weather members' mean landing points (east, north) [m] and their row counts."""
+    rows = [m for m in members.get("members") or [] if isinstance(m, dict)]
+    return (np.array([m["mean_east_m"] for m in rows], dtype=float),
+            np.array([m["mean_north_m"] for m in rows], dtype=float),
+            np.array([m["n"] for m in rows], dtype=float))
+
+
+def _draw_member_means(ax, members):
+    """Small diamonds at the members' mean landing points, and the 1-sigma ellipse of those
+    means (the between-member covariance's axes) around their count-weighted centre."""
+    east, north, n = _member_means(members)
+    if not east.size:
+        return
+    ax.scatter(east, north, s=14, marker="D", facecolor="white", edgecolor=_MEMBER_COLOR, linewidths=0.8, zorder=6)
+    if members.get("between_semi_major_m"):
+        e, nn = stats.ellipse_outline(float(n @ east / n.sum()), float(n @ north / n.sum()),
+                                      members["between_semi_major_m"], members["between_semi_minor_m"],
+                                      members["between_orientation_deg"], n=120)
+        ax.plot(e, nn, color=_MEMBER_COLOR, lw=1.2, zorder=5)
+
+
+def _map_figure(s, blk, pts, bnd, members=None):
     color = export.SCENARIO_COLORS.get(s, "#555555")
     t3 = blk["three_sigma"]
     e99 = blk["ellipses"][-1]
     o3, o99 = _outline(t3), _outline(e99)
-    # close-up: the 99 % and 3-sigma ellipses (and the pad when it is near them)
-    xs = np.concatenate([o3[0], o99[0], [blk["center_east_m"]]])
-    ys = np.concatenate([o3[1], o99[1], [blk["center_north_m"]]])
+    me, mn, _ = _member_means(members or {})
+    # close-up: the 99 % and 3-sigma ellipses, the members' means (and the pad when it is near them)
+    xs = np.concatenate([o3[0], o99[0], [blk["center_east_m"]], me])
+    ys = np.concatenate([o3[1], o99[1], [blk["center_north_m"]], mn])
     xl, yl = _square_limits(xs, ys, margin=0.25)
     half = (xl[1] - xl[0]) / 2
     if math.hypot(blk["center_east_m"], blk["center_north_m"]) < 2.5 * half:
@@ -203,8 +232,9 @@ def _map_figure(s, blk, pts, bnd):
         ry.append(bnd[1])
     rxl, ryl = _square_limits(np.concatenate(rx), np.concatenate(ry), margin=0.08)
     fig, axes = plt.subplots(1, 2, figsize=(11, 5.8))
-    _draw_map(axes[0], blk, pts, bnd, color, rxl, ryl, "Range view" + (" (boundary in black)" if bnd is not None else ""))
-    _draw_map(axes[1], blk, pts, bnd, color, xl, yl, "Close-up on the ellipses")
+    _draw_map(axes[0], blk, pts, bnd, color, rxl, ryl, "Range view" + (" (boundary in black)" if bnd is not None else ""),
+              members)
+    _draw_map(axes[1], blk, pts, bnd, color, xl, yl, "Close-up on the ellipses", members)
     handles = [
         Line2D([], [], ls="none", marker="o", ms=4, color=color, alpha=0.6, label=f"landings ({pts[0].size:,} of {blk['n']:,} shown)"),
         *[Line2D([], [], color=color, ls=_ELLIPSE_STYLE[p][0], lw=_ELLIPSE_STYLE[p][1], label=f"{int(p * 100)} % containment") for p in (0.5, 0.9, 0.95, 0.99)],
@@ -212,6 +242,10 @@ def _map_figure(s, blk, pts, bnd):
         Line2D([], [], ls="none", marker="X", ms=8, color="black", label="mean landing point"),
         Line2D([], [], ls="none", marker="^", ms=8, color="#111111", label="pad"),
     ]
+    if me.size:
+        handles += [Line2D([], [], ls="none", marker="D", ms=5, mfc="white", mec=_MEMBER_COLOR,
+                           label=f"mean of each weather member ({me.size})"),
+                    Line2D([], [], color=_MEMBER_COLOR, lw=1.2, label="1-sigma ellipse of the member means")]
     if bnd is not None:
         handles.append(Line2D([], [], color=export.BOUNDARY_COLOR, lw=2.2, label="range boundary"))
         if (blk.get("outside_range") or {}).get("count"):
@@ -344,12 +378,160 @@ def _wind_figure(prof, summary, block):
     return fig
 
 
+def _member_profiles(block):
+    """The members' wind from ``manifest["wind"]["members"]["profiles"]``, or None.
+
+    Returns
+    -------
+    dict with ``z`` (H,) height above the pad [m], ``speed`` (M, H) [m/s] and ``from_deg``
+    (M, H) [deg]; non-finite values are NaN.
+    """
+    prof = block.get("profiles") if isinstance(block, dict) else None
+    if not isinstance(prof, dict):
+        return None
+    try:
+        z = np.asarray(prof.get("height_agl_m"), dtype=float).ravel()
+        speed = np.atleast_2d(np.asarray(prof.get("speed_mps"), dtype=float))
+        frm = np.atleast_2d(np.asarray(prof.get("from_deg"), dtype=float))
+    except (TypeError, ValueError):
+        return None
+    if z.size == 0 or speed.shape != frm.shape or speed.shape[1] != z.size:
+        return None
+    return {"z": z, "speed": speed, "from_deg": frm}
+
+
+_ENVELOPE_KEYS = ("speed_min_mps", "speed_p10_mps", "speed_median_mps", "speed_p90_mps", "speed_max_mps",
+                  "mean_from_deg", "direction_spread_deg")
+
+
+def _member_envelope(env):
+    """The members' envelope (``wind_members.envelope``) as arrays (None marks NaN), or None."""
+    if not isinstance(env, dict):
+        return None
+    try:
+        out = {"z": np.asarray(env.get("height_agl_m"), dtype=float).ravel()}
+        for key in _ENVELOPE_KEYS:
+            out[key] = np.asarray([np.nan if v is None else v for v in env.get(key) or []], dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if out["z"].size == 0 or any(out[k].shape != out["z"].shape for k in _ENVELOPE_KEYS):
+        return None
+    return out
+
+
+def _up_to(z, top):
+    """Mask of the heights z [m] not above top, and of the first one above it."""
+    keep = z <= top
+    above = np.nonzero(~keep)[0]
+    if above.size:
+        keep[above[np.argmin(z[above])]] = True
+    return keep
+
+
+def _wrap_about(deg, centre):
+    """Directions [deg] moved by whole turns into [centre - 180, centre + 180)."""
+    return centre + (np.asarray(deg, dtype=float) - centre + 180.0) % 360.0 - 180.0
+
+
+def _broken(x, z):
+    """x, z with NaN inserted where x jumps by more than half a turn (a direction wrapped at the
+    edge of the axis), so that a line is not drawn across the plot."""
+    at = np.nonzero(np.abs(np.diff(x)) > 180.0)[0] + 1
+    return np.insert(x, at, np.nan), np.insert(z, at, np.nan)
+
+
+def _members_block(manifest):
+    """``manifest["wind"]["members"]`` (a dict), or {} when the run records none."""
+    w = manifest.get("wind")
+    block = w.get("members") if isinstance(w, dict) else None
+    return block if isinstance(block, dict) else {}
+
+
+def _members_figure(wm, block, summary):
+    """Speed and from-direction of every weather member against height above the pad.
+
+    ``wm`` is ``summary["wind_members"]`` (labels, nominal, envelope), ``block``
+    ``manifest["wind"]["members"]`` (each member's profile). Left: one thin line per member, the
+    p10-p90 band and the min-max envelope shaded, the median dashed, the nominal member in red.
+    Right: the from-direction of the members' mean wind vector with +- their circular standard
+    deviation shaded, each member's direction as grey dots (where it blows over 1 m/s). None when
+    neither the profiles nor the envelope are recorded.
+    """
+    prof = _member_profiles(block)
+    env = _member_envelope(wm.get("envelope")) or _member_envelope(block.get("envelope"))
+    if prof is None and env is None:
+        return None
+    top, apo = _wind_top({"z": (prof or env)["z"]}, summary)
+    # heights up to the plot's top (and the next level, so the lines reach it): the speed axis fits them
+    prof = prof and {k: a[..., _up_to(prof["z"], top)] for k, a in prof.items()}
+    env = env and {k: a[_up_to(env["z"], top)] for k, a in env.items()}
+    labels = [str(x) for x in wm.get("labels") or []]
+    nominal = labels.index(wm["nominal"]) if wm.get("nominal") in labels else None
+    if prof is None or nominal is None or nominal >= prof["speed"].shape[0]:
+        nominal = None  # no profile of it to draw
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 4.4), sharey=True, layout="constrained")
+    handles = []
+    if env is not None:
+        a1.fill_betweenx(env["z"], env["speed_min_mps"], env["speed_max_mps"], color="#1f4e8c", alpha=0.13, lw=0)
+        a1.fill_betweenx(env["z"], env["speed_p10_mps"], env["speed_p90_mps"], color="#1f4e8c", alpha=0.3, lw=0)
+        a1.plot(env["speed_median_mps"], env["z"], color="#1f4e8c", lw=1.4, ls="--")
+        handles += [Patch(color="#1f4e8c", alpha=0.13, lw=0, label="min to max of the members"),
+                    Patch(color="#1f4e8c", alpha=0.3, lw=0, label="10 % to 90 % of the members"),
+                    Line2D([], [], color="#1f4e8c", lw=1.4, ls="--", label="median")]
+    if prof is not None:
+        for row in prof["speed"]:
+            a1.plot(row, prof["z"], color="#444444", lw=0.4, alpha=0.45)
+        handles.append(Line2D([], [], color="#444444", lw=0.6, label=f"each member ({prof['speed'].shape[0]})"))
+    # the direction axis is centred on the members' mean direction, so a spread across north stays whole
+    dirs = env["mean_from_deg"] if env is not None else prof["from_deg"].ravel()
+    rad = np.radians(dirs[np.isfinite(dirs)])
+    centre = float(np.degrees(np.arctan2(np.sin(rad).mean(), np.cos(rad).mean()))) % 360.0 if rad.size else 180.0
+    if prof is not None:
+        fast = prof["speed"] > 1.0
+        for row, ok in zip(prof["from_deg"], fast):
+            a2.plot(_wrap_about(row[ok], centre), prof["z"][ok], ".", ms=1.2, color="#444444", alpha=0.35)
+    if env is not None:
+        mean = _wrap_about(env["mean_from_deg"], centre)
+        spread = env["direction_spread_deg"]
+        band = np.isfinite(mean) & np.isfinite(spread)
+        a2.fill_betweenx(env["z"], mean - spread, mean + spread, where=band, color="#7a3b00", alpha=0.2, lw=0)
+        a2.plot(*_broken(mean, env["z"]), color="#7a3b00", lw=1.5)
+        handles += [Line2D([], [], color="#7a3b00", lw=1.5, label="direction of the members' mean wind"),
+                    Patch(color="#7a3b00", alpha=0.2, lw=0, label="\u00b1 circular std of their directions")]
+    if nominal is not None:
+        lab = labels[nominal]
+        a1.plot(prof["speed"][nominal], prof["z"], color="#c0392b", lw=1.8)
+        ok = prof["speed"][nominal] > 1.0
+        a2.plot(_wrap_about(prof["from_deg"][nominal][ok], centre), prof["z"][ok], ".", ms=2.4, color="#c0392b")
+        handles.append(Line2D([], [], color="#c0392b", lw=1.8, label=f"nominal member ({lab})"))
+    for ax in (a1, a2):
+        if apo is not None:
+            ax.axhline(apo, color="#c0392b", lw=1.0, ls="--")
+        ax.grid(alpha=0.25)
+        ax.set_ylim(0, top)
+    if apo is not None:
+        handles.append(Line2D([], [], color="#c0392b", lw=1.0, ls="--", label=f"highest apogee {apo:,.0f} m"))
+    a1.set_xlim(left=0)
+    a1.set_xlabel("wind speed [m/s]")
+    a1.set_ylabel("height above the pad [m]")
+    a1.ticklabel_format(axis="y", style="plain", useOffset=False)
+    ticks = np.arange(90.0 * math.ceil((centre - 180.0) / 90.0), centre + 180.0, 90.0)
+    a2.set_xlim(centre - 180.0, centre + 180.0)
+    a2.set_xticks(ticks, [f"{'NESW'[int(round(t % 360 / 90)) % 4]} {t % 360:.0f}" for t in ticks])
+    a2.set_xlabel("wind from [deg, clockwise from true north]")
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=7.5, frameon=False)
+    fig.suptitle("Weather members: the wind each rocket may fly", fontsize=10)
+    return fig
+
+
 def render_figures(run_dir, summary):
     """Render the report's figures; write ``figures/*.png`` and return {name: png bytes}.
 
-    Names: ``apogee_histogram``, ``wind_profile`` when the manifest records the wind flown, and
-    ``landing_<scenario>`` for every flown scenario with landings. At most :data:`MAP_POINTS`
-    landing points are drawn per map (every k-th rocket).
+    Names: ``apogee_histogram``, ``wind_profile`` when the manifest records the wind flown,
+    ``wind_members`` in a run flying weather members (their profiles or envelope recorded), and
+    ``landing_<scenario>`` for every flown scenario with landings (with the members' mean landing
+    points in a member run). At most :data:`MAP_POINTS` landing points are drawn per map (every
+    k-th rocket).
     """
     run_dir = Path(run_dir)
     manifest = stats.load_manifest(run_dir)
@@ -359,12 +541,17 @@ def render_figures(run_dir, summary):
     prof = _wind_profile(manifest)
     if prof is not None:
         figs["wind_profile"] = _png(_wind_figure(prof, summary, manifest["wind"]))
+    wm = summary.get("wind_members") or {}
+    if wm:
+        fig = _members_figure(wm, _members_block(manifest), summary)
+        if fig is not None:
+            figs["wind_members"] = _png(fig)
     for s in summary.get("scenarios") or []:
         blk = summary["landing"].get(s) or {}
         if not blk.get("n"):
             continue
         pts = stats.sample_points(run_dir, f"landing_{s}_east_m", f"landing_{s}_north_m", MAP_POINTS, n_valid=blk["n"])
-        figs[f"landing_{s}"] = _png(_map_figure(s, blk, pts, bnd))
+        figs[f"landing_{s}"] = _png(_map_figure(s, blk, pts, bnd, (wm.get("landing") or {}).get(s)))
     for name, data in figs.items():
         stats.atomic_write_bytes(run_dir / "figures" / f"{name}.png", data)
     return figs
@@ -389,6 +576,8 @@ h3 { font-size: 11.5pt; margin: 1.2em 0 0.4em 0; }
 .inputwarn ul { margin: 0.2em 0; }
 td.cross { color: #8b0000; background: #fdecea; font-weight: bold; }
 p.small { font-size: 9pt; color: #444; }
+.lead { background: #eef4fb; border-left: 4px solid #1f4e8c; padding: 0.3em 0.7em; margin: 0.6em 0; }
+.lead ul { margin: 0.2em 0; }
 td.nw { white-space: nowrap; }
 table { border-collapse: collapse; margin: 0.4em 0 0.8em 0; font-size: 9.5pt; }
 th, td { border: 1px solid #bbb; padding: 2px 7px; text-align: right; vertical-align: top; }
@@ -410,7 +599,7 @@ figcaption { font-size: 9pt; color: #444; }
   h3 { page-break-after: avoid; break-after: avoid; }
   figure, table, .verdict, .scenario-head { page-break-inside: avoid; break-inside: avoid; }
   .scenario { page-break-before: always; break-before: page; }
-  .verdict, .go, .nogo, .noboundary, .inputwarn, td.cross, th, .bar { -webkit-print-color-adjust: exact; print-color-adjust: exact; }
+  .verdict, .go, .nogo, .noboundary, .inputwarn, td.cross, th, .bar, .lead { -webkit-print-color-adjust: exact; print-color-adjust: exact; }
 }
 """
 
@@ -628,6 +817,182 @@ def _model_html(rcfg, nominal):
             "within 0.2 % in still air and in winds to 10 m/s from four directions, main-parachute "
             "landings within 6 % of the wind's effect on them, drogue within 11 %, ballistic within "
             "3 %.</li>")
+
+# ------------------------------------------------------------------------- weather members
+
+_LANDING_WORDS = {"main": "main-parachute", "drogue": "drogue-only", "ballistic": "ballistic"}
+MEMBER_ROWS = 60  # rows of the per-member table at most; summary.json has them all
+
+
+def _length(d):
+    """A distance in words: ``740 m``, ``1.2 km``."""
+    return f"{d / 1000:.1f} km" if d >= 1000 else f"{d:.0f} m"
+
+
+def _time_steps(labels):
+    """The times of labels that are ISO times (an ensemble member's `` #k`` suffix dropped):
+    ``step_h`` (the smallest step [h], None for one time), ``times`` (distinct times), ``spans``
+    (runs of steps ``step_h`` apart), ``first`` and ``last`` (as labelled); None when the labels
+    are not times."""
+    from datetime import datetime
+
+    stamps = {}
+    for label in labels:
+        text = str(label).split(" #")[0]
+        try:
+            stamps[datetime.fromisoformat(text.replace("Z", "+00:00")).timestamp()] = text
+        except ValueError:
+            return None
+    if not stamps:
+        return None
+    t = np.array(sorted(stamps))
+    steps = np.diff(t) / 3600.0
+    step = float(steps.min()) if steps.size else None
+    spans = 1 + int(np.count_nonzero(steps > step * (1 + 1e-9))) if steps.size else 1
+    return {"step_h": step, "times": int(t.size), "spans": spans, "first": stamps[t[0]], "last": stamps[t[-1]]}
+
+
+def _members_words(wm):
+    """(what the members span, what one of them is) in words, e.g. ("the 44 hourly time steps
+    of the window 2023-10-13T00:00:00Z to 2023-10-14T19:00:00Z", "one time step")."""
+    count = wm.get("count") or len(wm.get("labels") or [])
+    kind = wm.get("kind")
+    window = wm.get("window")
+    if kind == "time":
+        t = _time_steps(wm.get("labels") or []) or {}
+        step = t.get("step_h")
+        hourly = step is not None and abs(step - 1) < 1e-9
+        every = ("" if step is None or hourly else f" (every {step:g} h)" if step >= 1
+                 else f" (every {60 * step:.0f} min)")
+        steps = f"{'hourly ' if hourly else ''}time steps{every}"
+        if window:
+            span = f" of the window {_e(window[0])} to {_e(window[1])}"
+        elif t:
+            span = f" of the weather file, {_e(t['first'])} to {_e(t['last'])}"
+        else:
+            span = " of the weather file"
+        if t.get("spans", 1) > 1:
+            span += f" (in {t['spans']} separate spans)"
+        times = t.get("times")
+        if times and times < count:  # several ensemble members at each time
+            return (f"the {count} members ({times} {steps} x {count // times} ensemble members){span}",
+                    "one member (one time step, one ensemble member)")
+        return f"the {count} {steps}{span}", "one time step"
+    if kind == "number":
+        at = f" at {_e(window[0])}" if window else ""
+        return f"the {count} ensemble members{at}", "one ensemble member"
+    return f"the {count} {stats.member_kind_words(kind, count)}", f"one {stats.member_kind_words(kind, 1)}"
+
+
+def _members_sentence(wm, s, blk):
+    """What a range safety officer can act on, for one scenario: how far the weather moves the
+    mean landing point, how much the other uncertainties spread it at one member's weather, and
+    how much of the spread knowing the weather would remove. Follows "Across <the members>:"."""
+    _, one = _members_words(wm)
+    text = (f"the weather moves the mean {_LANDING_WORDS.get(s, _e(s))} landing point over up to "
+            f"{_length(blk['member_separation_m'])} (the largest distance between two members' mean landing "
+            f"points; 1-sigma ellipse of the member means: semi-axes {_length(blk['between_semi_major_m'])} x "
+            f"{_length(blk['between_semi_minor_m'])}, major axis at {blk['between_orientation_deg']:.0f} deg from "
+            f"north); within {one}, the other uncertainties spread it {_length(blk['within_rms_m'])} rms.")
+    fraction = blk.get("between_fraction")
+    if fraction is not None:
+        text += (f" The members explain {100 * fraction:.0f} % of the spread (variance): knowing the weather "
+                 f"exactly would bring the rms spread from {_length(blk['total_rms_m'])} down to about "
+                 f"{_length(blk['within_rms_m'])} (on average over the members).")
+    return text
+
+
+def _members_fact(wm, block):
+    """The run facts' line for a member run."""
+    across, _ = _members_words(wm)
+    per = list((wm.get("rockets_per_member") or {}).values())
+    each = ("" if not per else f", {min(per):,} rockets each" if min(per) == max(per)
+            else f", {min(per):,} to {max(per):,} rockets each")
+    files = ", ".join(_e(_file_name(x)) for x in block.get("sources") or [])
+    return (f"{across[0].upper()}{across[1:]}{each}" + (f" (<span class='mono'>{files}</span>)" if files else "")
+            + "; see Weather members")
+
+
+def _split_cells(blk, what):
+    """Between, within, total and share cells of one row of the members' table."""
+    if not blk.get("n"):
+        return "<td colspan='4'>no ok rocket</td>"
+    share = blk.get("between_fraction")
+    return (f"<td>{_num(blk.get(f'between_{what}_m'))}</td><td>{_num(blk.get(f'within_{what}_m'))}</td>"
+            f"<td>{_num(blk.get(f'total_{what}_m'))}</td><td>{'n/a' if share is None else f'{100 * share:.0f} %'}</td>")
+
+
+def _members_html(summary, block, figs):
+    """The "Weather members" section: the members' wind, the split of each spread into the part
+    between the members and the part within them, and each member's mean landing points."""
+    wm = summary["wind_members"]
+    scenarios = [s for s in summary.get("scenarios") or [] if ((wm.get("landing") or {}).get(s) or {}).get("n")]
+    out = ['<h2 class="scenario">Weather members</h2>']
+    out.append("<p>Every rocket of this run flew the whole wind and air profile of one weather member, each member "
+               "flown about equally often, and drew its other uncertainties (listed under Inputs) as in any run. "
+               "So the landing zones above include the weather's variation over the members.</p>")
+    if scenarios:
+        across, _ = _members_words(wm)
+        out.append(f"<div class='lead'>Across {across}:<ul>"
+                   + "".join(f"<li><b>{_e(export.SCENARIO_LABELS.get(s, s))}</b>: "
+                             f"{_members_sentence(wm, s, wm['landing'][s])}</li>" for s in scenarios)
+                   + "</ul></div>")
+    if "wind_members" in figs:
+        out.append(f"<figure>{_img('wind_members', figs['wind_members'], 'weather members wind profiles')}<figcaption>"
+                   "Left: wind speed of each member against height above the pad, with the range of the members "
+                   "shaded; right: the direction the members' mean wind blows from, shaded by the circular standard "
+                   "deviation of their directions, and each member's direction (dots, where it blows over 1 m/s). Red: "
+                   "the member the nominal flight flew.</figcaption></figure>")
+    else:
+        out.append(f"<p>The members' wind profiles: {NOT_RECORDED}.</p>")
+    rows = []
+    ap = wm.get("apogee_altitude_m") or {}
+    rows.append(f"<tr><td class='l'>apogee altitude: std</td><td>{_num(ap.get('n'))}</td>{_split_cells(ap, 'std')}"
+                "<td>-</td><td>-</td></tr>")
+    for s in summary.get("scenarios") or []:
+        blk = (wm.get("landing") or {}).get(s) or {}
+        ellipse = (f"{_num(blk.get('between_semi_major_m'))} x {_num(blk.get('between_semi_minor_m'))} "
+                   f"@ {_num(blk.get('between_orientation_deg'))} deg" if blk.get("n") else "-")
+        rows.append(f"<tr><td class='l'>landing, {_e(_LANDING_WORDS.get(s, s))}: rms radius</td>"
+                    f"<td>{_num(blk.get('n'))}</td>{_split_cells(blk, 'rms')}<td class='nw'>{ellipse}</td>"
+                    f"<td>{_num(blk.get('member_separation_m'))}</td></tr>")
+    out.append("<table><tr><th class='l'>output</th><th>rockets</th><th>between the members [m]</th>"
+               "<th>within a member [m]</th><th>total [m]</th><th>share of the variance explained by the members</th>"
+               "<th>1-sigma ellipse of the member means, semi-axes [m] @ azimuth</th>"
+               "<th>largest distance between two member means [m]</th></tr>" + "".join(rows) + "</table>")
+    out.append("<p>The spread of each output splits exactly into the part <i>between</i> the members (how far apart "
+               "the members' mean outcomes lie, each member weighted by its rockets) and the part <i>within</i> them "
+               "(the spread the other uncertainties give at one member's weather, pooled over the members): total "
+               "variance = within + between (the law of total variance, with population moments). For the landings "
+               "the variances are summed over east and north, so the values are rms radii about the mean landing "
+               "point. Spreads add in squares: between<sup>2</sup> + within<sup>2</sup> = total<sup>2</sup>. On the "
+               "landing maps the purple diamonds are the members' mean landing points and the purple ellipse "
+               "their 1-sigma ellipse.</p>")
+    out.append(_member_table(wm, scenarios))
+    for note in wm.get("notes") or []:
+        out.append(f"<p class='small'>Note: {_e(note)}</p>")
+    return "".join(out)
+
+
+def _member_table(wm, scenarios):
+    """Each member's rockets and mean landing point per scenario (the first :data:`MEMBER_ROWS`)."""
+    per = wm.get("rockets_per_member") or {}
+    means = {s: {m.get("label"): m for m in (wm["landing"][s].get("members") or [])} for s in scenarios}
+    labels = list(per)
+    body = []
+    for label in labels[:MEMBER_ROWS]:
+        mark = " (nominal)" if label == wm.get("nominal") else ""
+        cells = []
+        for s in scenarios:
+            m = means[s].get(label)
+            cells.append(f"<td>{_num(m['mean_east_m'])} / {_num(m['mean_north_m'])}</td>" if m else "<td>-</td>")
+        body.append(f"<tr><td class='l'>{_e(label)}{mark}</td><td>{_num(per[label])}</td>{''.join(cells)}</tr>")
+    head = ("<tr><th class='l'>member</th><th>rockets</th>"
+            + "".join(f"<th>mean landing, {_e(_LANDING_WORDS.get(s, s))}: E / N [m]</th>" for s in scenarios) + "</tr>")
+    more = (f"<p class='small'>The first {MEMBER_ROWS} of {len(labels)} members; summary.json "
+            "(<span class='mono'>wind_members</span>) has them all.</p>" if len(labels) > MEMBER_ROWS else "")
+    return f"<table>{head}{''.join(body)}</table>{more}"
+
 
 # ------------------------------------------------------------------------- the inputs flown
 
@@ -1138,6 +1503,8 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
                  + (" <b>built-in default site</b>" if site_rec.get("default") else "")),
         ("Range boundary", f"{len(bnd)} vertices (listed under Inputs)" if bnd else "<span class='warn'>none given</span>"),
         ("Wind", _e(wind_desc or "n/a")),
+        *([("Weather members", _members_fact(summary["wind_members"], _members_block(manifest)))]
+          if summary.get("wind_members") else []),
         ("Rockets (N)", f"{_num(summary.get('samples'))} (status: {counts})"),
         ("Perturbed inputs", _e(", ".join(manifest.get("uncertainty") or []) or "none")),
         ("Seed entropy", f"<span class='mono'>{_e(manifest.get('seed_entropy'))}</span>"),
@@ -1205,6 +1572,10 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
         blk = summary.get(key) or {}
         if blk.get("n"):
             parts.append(f"<h3>{title}</h3>" + _ellipse_table(blk, with_latlon=False))
+
+    # ---- weather members (runs flying --wind-members)
+    if summary.get("wind_members"):
+        parts.append(_members_html(summary, _members_block(manifest), figs))
 
     # ---- sensitivity and limits
     parts.append('<h2 class="scenario">What drives the landing distance</h2>')

@@ -40,6 +40,14 @@ boundary_margin_m
     lies wholly inside the range and this is its smallest distance to the boundary line; negative
     = it crosses the boundary and this is minus the largest distance by which it reaches outside
     (:func:`dispersion.boundary.ellipse_margin_m`, which states its accuracy).
+weather members (``wind_members``; runs that fly ``--wind-members``)
+    Every rocket flies one of M wind/air profiles (its label in the Parquet column
+    ``wind_member``). The spread of an output splits exactly into the part between the members
+    (the spread of the per-member means) and the part within them (the other uncertainties at
+    one member's weather), by the law of total variance with population (ddof 0) moments:
+    total = within + between (:func:`member_decomposition`). For a landing cloud the variances
+    are the traces of the 2-D covariances, so the rms values are radial; ``between_fraction``
+    is the share of the variance the members explain.
 """
 
 import json
@@ -59,6 +67,7 @@ from dispersion import geo, windinfo
 from dispersion.errors import ConfigError as _ConfigError
 from dispersion.flight import SCENARIOS
 CONTAINMENT_P = (0.50, 0.90, 0.95, 0.99)
+MEMBER_COLUMN = "wind_member"  # the weather member's label of each rocket (member runs only)
 SUMMARY_VERSION = 1
 _BATCH_ROWS = 65_536
 
@@ -88,6 +97,8 @@ __all__ = [
     "sample_points",
     "load_manifest",
     "sample_files",
+    "member_decomposition",
+    "member_kind_words",
 ]
 
 
@@ -119,9 +130,10 @@ def sample_files(run_dir):
 def _iter_batches(run_dir, columns):
     """Yield dicts of numpy arrays (one per requested column) batch by batch over the dataset.
 
-    A column missing from a file comes back as NaN (float) or "" (``status``). ``status`` is an
-    object array of str; every other column float64 (``sample_id`` int64). A file pyarrow cannot
-    read raises DamagedRun naming it (one line, no pyarrow traceback).
+    A column missing from a file comes back as NaN (float) or "" (``status`` and the other text
+    columns). The status columns and ``wind_member`` are object arrays of str; every other column
+    float64 (``sample_id`` int64). A file pyarrow cannot read raises DamagedRun naming it (one
+    line, no pyarrow traceback).
     """
     for path in sample_files(run_dir):
         try:
@@ -131,6 +143,17 @@ def _iter_batches(run_dir, columns):
             raise DamagedRun(damage_advice(run_dir, [(path, f"unreadable Parquet "
                                                             f"({type(exc).__name__}: {reason})")])
                              ) from None
+
+
+def _parts_have(run_dir, column):
+    """Whether any part file of the run has the column (read from the Parquet footers only)."""
+    for path in sample_files(run_dir):
+        try:
+            if column in pq.read_schema(path).names:
+                return True
+        except (pa.ArrowException, OSError):
+            continue  # unreadable: _iter_batches names it
+    return False
 
 
 def _file_batches(path, columns):
@@ -152,7 +175,7 @@ def _file_batches(path, columns):
                 out[c] = _missing(c, n)
                 continue
             col = batch.column(batch.schema.get_field_index(c))
-            if _is_status(c):
+            if _is_text(c):
                 if pa.types.is_dictionary(col.type):
                     col = col.dictionary_decode()
                 out[c] = np.asarray(col.fill_null("").to_numpy(zero_copy_only=False), dtype=object)
@@ -166,12 +189,12 @@ def _file_batches(path, columns):
         yield out
 
 
-def _is_status(column):
-    return column == "status" or column.endswith("_status")
+def _is_text(column):
+    return column in ("status", MEMBER_COLUMN) or column.endswith("_status")
 
 
 def _missing(column, n):
-    if _is_status(column):
+    if _is_text(column):
         return np.full(n, "", dtype=object)
     return np.full(n, np.nan)
 
@@ -246,6 +269,93 @@ class _Moments:
         c[constant, :] = 0.0
         c[:, constant] = 0.0
         return c
+
+
+class _MemberMoments:
+    """Count, mean and co-moment matrix of d-dimensional points per weather member.
+
+    ``labels`` (M,) in order of appearance, ``n`` (M,), ``mean`` (M, d), ``m2`` (M, d, d); a batch
+    is added in a few vectorised passes (per-member sums by ``np.bincount``, then the pairwise
+    update of Chan et al. 1979 for all members at once, as :class:`_Moments` does for one), so
+    memory is O(M) whatever the number of rows. Rows with the empty label (a part without the
+    ``wind_member`` column) are left out.
+    """
+
+    def __init__(self, d):
+        self.d = d
+        self.labels = []
+        self._row = {}
+        self.n = np.zeros(0)
+        self.mean = np.zeros((0, d))
+        self.m2 = np.zeros((0, d, d))
+
+    def _rows(self, names):
+        """Rows of the labels ``names``, new members appended with zero moments."""
+        new = [x for x in names if x not in self._row]
+        for x in new:
+            self._row[x] = len(self.labels)
+            self.labels.append(x)
+        if new:
+            k = len(new)
+            self.n = np.concatenate([self.n, np.zeros(k)])
+            self.mean = np.concatenate([self.mean, np.zeros((k, self.d))])
+            self.m2 = np.concatenate([self.m2, np.zeros((k, self.d, self.d))])
+        return np.array([self._row[x] for x in names], dtype=np.intp)
+
+    def add(self, names, codes, x):
+        """Add points x, shape (k, d) (or (k,) when d = 1), of the members ``names[codes]``.
+
+        ``names`` : list of distinct str; ``codes`` : int array (k,) into it (:func:`_member_codes`).
+        """
+        codes = np.asarray(codes, dtype=np.intp)
+        if codes.size == 0:
+            return
+        x = np.asarray(x, dtype=float).reshape(codes.size, self.d)
+        k = len(names)
+        nb = np.bincount(codes, minlength=k).astype(float)
+        keep = (nb > 0) & np.array([bool(name) for name in names])
+        if not keep.any():
+            return
+
+        def per_member_sum(values):
+            return np.bincount(codes, weights=values, minlength=k)
+
+        mb = np.column_stack([per_member_sum(x[:, j]) for j in range(self.d)])
+        mb /= np.where(nb > 0, nb, 1.0)[:, None]
+        dev = x - mb[codes]
+        m2b = np.empty((k, self.d, self.d))
+        for i in range(self.d):
+            for j in range(i, self.d):
+                m2b[:, i, j] = m2b[:, j, i] = per_member_sum(dev[:, i] * dev[:, j])
+        rows = self._rows([name for name, kept in zip(names, keep) if kept])
+        na, nb, mb, m2b = self.n[rows], nb[keep], mb[keep], m2b[keep]
+        n = na + nb
+        delta = mb - self.mean[rows]
+        self.mean[rows] = self.mean[rows] + delta * (nb / n)[:, None]
+        self.m2[rows] = (self.m2[rows] + m2b
+                         + delta[:, :, None] * delta[:, None, :] * (na * nb / n)[:, None, None])
+        self.n[rows] = n
+
+    def member_mean(self, label):
+        """(count, mean (d,)) of one member, (0, None) when it has no point."""
+        row = self._row.get(label)
+        return (0, None) if row is None else (int(self.n[row]), self.mean[row])
+
+
+def _member_codes(labels):
+    """(names, codes) of a batch's member labels, ``names[codes] == labels``: pandas' hashing
+    factorisation, several times faster than sorting the strings."""
+    import pandas as pd
+
+    codes, names = pd.factorize(np.asarray(labels, dtype=object))
+    return [str(x) for x in names], codes
+
+
+def _tally(counter, values):
+    """Add the occurrences of each value (as str) of an array to the dict ``counter``."""
+    names, counts = np.unique(np.asarray(values).astype(str), return_counts=True)
+    for name, k in zip(names.tolist(), counts.tolist()):
+        counter[name] = counter.get(name, 0) + k
 
 
 # --------------------------------------------------------------------------------------------
@@ -506,6 +616,162 @@ def _spearman(x, y_rank):
     return max(-1.0, min(1.0, rho))
 
 
+# --------------------------------------------------------------------------------------------
+# Weather members: how much of the spread the weather explains
+
+
+_MEMBER_KINDS = {"time": ("time step", "time steps"),
+                 "number": ("ensemble member", "ensemble members"),
+                 "file": ("wind file", "wind files")}
+
+
+def member_kind_words(kind, count=2):
+    """What a run's weather members are, in words (``"time steps"``, ``"ensemble member"``, ...);
+    ``kind`` as in ``manifest["wind"]["members"]["kind"]``, singular when count is 1."""
+    one, many = _MEMBER_KINDS.get(kind, ("weather member", "weather members"))
+    return one if count == 1 else many
+
+
+def member_decomposition(counts, means, comoments):
+    """Between- and within-member covariance of grouped points: the law of total variance.
+
+    Parameters
+    ----------
+    counts : array_like, shape (M,)
+        Number of points n_g of each member (members with none are ignored).
+    means : array_like, shape (M, d)
+        Each member's mean mu_g.
+    comoments : array_like, shape (M, d, d)
+        Each member's co-moment matrix M_g = sum over its points of (x - mu_g)(x - mu_g)^T.
+
+    Returns
+    -------
+    dict or None
+        None without points. Else ``n`` = sum n_g; ``mean`` (d,), the grand mean mu;
+        ``within`` (d, d) = sum M_g / n, the pooled within-member covariance; ``between`` (d, d)
+        = sum n_g (mu_g - mu)(mu_g - mu)^T / n, the covariance of the member means, each weighted
+        by its count; ``total`` = within + between, the population covariance of all the points.
+        [unit of the points, squared]
+
+    Notes
+    -----
+    The law of total variance, Var X = E[Var(X | G)] + Var(E[X | G]), G the member (e.g. Weiss,
+    *A Course in Probability*, Addison-Wesley, 2006), applied to the sample's own distribution:
+    with population (ddof 0) moments it holds exactly for the sample (the one-way analysis of
+    variance's split of the total sum of squares into within- and between-group sums), up to
+    rounding however the points were batched.
+    """
+    counts = np.asarray(counts, dtype=float)
+    has = counts > 0
+    if not has.any():
+        return None
+    counts = counts[has]
+    means = np.asarray(means, dtype=float)[has]
+    n = counts.sum()
+    mean = counts @ means / n
+    dev = means - mean
+    within = np.asarray(comoments, dtype=float)[has].sum(axis=0) / n
+    between = (dev * counts[:, None]).T @ dev / n
+    return {"n": int(n), "mean": mean, "within": within, "between": between,
+            "total": within + between}
+
+
+def _split(between, within, what):
+    """Standard deviations (``what`` = "std") or rms radii ("rms") from the between- and
+    within-member variances [m^2], and the share of the variance between the members."""
+    total = between + within
+    return {f"between_{what}_m": math.sqrt(max(between, 0.0)),
+            f"within_{what}_m": math.sqrt(max(within, 0.0)),
+            f"total_{what}_m": math.sqrt(max(total, 0.0)),
+            "between_fraction": between / total if total > 0 else None}
+
+
+def _member_apogee(moments):
+    """``wind_members.apogee_altitude_m``: the split of the apogee altitude's variance."""
+    dec = member_decomposition(moments.n, moments.mean, moments.m2)
+    if dec is None:
+        return {"n": 0, **dict.fromkeys(_split(0.0, 0.0, "std"))}
+    return {"n": dec["n"], **_split(float(dec["between"][0, 0]), float(dec["within"][0, 0]), "std")}
+
+
+def _max_separation(points):
+    """Largest distance between two of the points, shape (k, 2) [m]; 0 for fewer than two.
+    Over the convex hull's vertices when there are many (the pairs grow as k^2)."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(p) < 2:
+        return 0.0
+    if len(p) > 200:
+        from scipy.spatial import ConvexHull, QhullError
+
+        try:
+            p = p[ConvexHull(p).vertices]
+        except QhullError:  # collinear points: their extent along the line
+            t = p @ _principal_axes(np.cov(p.T))[1][:, 0]
+            return float(t.max() - t.min())
+    d = p[:, None, :] - p[None, :, :]
+    return float(np.sqrt((d ** 2).sum(axis=-1)).max())
+
+
+def _member_landing(moments, order):
+    """``wind_members.landing[s]``: the split of one landing cloud's spread, the member means
+    (in ``order``) and their 1-sigma ellipse (the principal axes of the between covariance)."""
+    dec = member_decomposition(moments.n, moments.mean, moments.m2)
+    keys = ("between_semi_major_m", "between_semi_minor_m", "between_orientation_deg",
+            "member_separation_m")
+    if dec is None:
+        return {"n": 0, **dict.fromkeys(_split(0.0, 0.0, "rms")), **dict.fromkeys(keys),
+                "members": []}
+    lam, vec = _principal_axes(dec["between"])
+    members = [(label, *moments.member_mean(label)) for label in order]
+    members = [m for m in members if m[1]]
+    means = np.array([mean for _, _, mean in members])
+    return {
+        "n": dec["n"],
+        **_split(float(np.trace(dec["between"])), float(np.trace(dec["within"])), "rms"),
+        "between_semi_major_m": math.sqrt(lam[0]),
+        "between_semi_minor_m": math.sqrt(lam[1]),
+        "between_orientation_deg": _azimuth_deg(vec[:, 0]) if lam[0] > 0 else 0.0,
+        "member_separation_m": _max_separation(means),
+        "members": [{"label": label, "n": n, "mean_east_m": float(mean[0]),
+                     "mean_north_m": float(mean[1])} for label, n, mean in members],
+    }
+
+
+def _members_summary(block, rows, apogee, landings, scenarios):
+    """``summary["wind_members"]`` (keys in :func:`summarize`) from the manifest's
+    ``wind.members`` record (may be missing: then the labels are those of the samples), the rows
+    per label, and the per-member moments of the apogee and of each flown scenario's landings."""
+    block = block if isinstance(block, dict) else {}
+    recorded = [str(x) for x in block.get("labels") or []]
+    seen = sorted(x for x in rows if x)
+    extra = [x for x in seen if x not in recorded]
+    order = recorded + extra
+    notes = []
+    if not block:
+        notes.append("the manifest records no wind.members block: the members are the labels "
+                     "found in the samples' wind_member column")
+    elif extra:
+        notes.append(f"{len(extra)} member labels of the samples are not in the manifest's: "
+                     + ", ".join(extra[:5]) + (" ..." if len(extra) > 5 else ""))
+    if rows.get(""):
+        notes.append(f"{rows['']} rockets have no wind_member label (a part without the column): "
+                     "left out of the member statistics")
+    return {
+        "count": block.get("count", len(order)),
+        "kind": block.get("kind"),
+        "labels": recorded or order,
+        "nominal": block.get("nominal"),
+        "window": block.get("window"),
+        "envelope": block.get("envelope"),
+        "rockets_per_member": {label: rows.get(label, 0) for label in order},
+        "apogee_altitude_m": _member_apogee(apogee),
+        "landing": {s: _member_landing(landings[s], order) for s in scenarios},
+        "method": "law of total variance with population (ddof 0) moments: total = within + "
+                  "between; landing spreads are covariance traces (rms radii)",
+        "notes": notes,
+    }
+
+
 def summarize(run_dir):
     """Statistics of a run, in the ``summary.json`` shape of SPEC 3.4 (plus additions).
 
@@ -521,7 +787,27 @@ def summarize(run_dir):
         apogee_altitude_m, landing {main, drogue, ballistic}, apogee_position, main_deploy,
         outputs (streamed mean/std/min/max of other outputs), sensitivity (Spearman rho of each
         perturbed input against apogee altitude and each scenario's landing distance from the pad),
-        range (boundary in use), scenarios, rocket/site names, nominal, notes.
+        range (boundary in use), scenarios, rocket/site names, nominal, notes; and, only when
+        the parts have a ``wind_member`` column (a run flying weather members), wind_members:
+
+        - ``count``, ``kind`` ("time", "number" or "file"), ``labels``, ``nominal``, ``window``,
+          ``envelope``: copied from ``manifest["wind"]["members"]`` (None where it lacks them);
+        - ``rockets_per_member``: {label: rows of any status};
+        - ``apogee_altitude_m``: over the ok apogees, ``n``, ``between_std_m`` (std of the
+          per-member means, each weighted by its count), ``within_std_m`` (pooled std within
+          the members), ``total_std_m`` and ``between_fraction`` (between / total variance);
+        - ``landing`` {flown scenario: ...}: over the landings the scenario's ellipses use, the
+          same split of the 2-D spread by covariance traces, ``between_rms_m``,
+          ``within_rms_m``, ``total_rms_m`` (rms radii [m]) and ``between_fraction``; the 1-sigma
+          ellipse of the member means, ``between_semi_major_m``, ``between_semi_minor_m``,
+          ``between_orientation_deg`` (principal axes of the between covariance);
+          ``member_separation_m`` (largest distance between two member means); ``members``, a
+          list of {label, n, mean_east_m, mean_north_m} in the order of ``labels``;
+        - ``method``, ``notes``.
+
+        All moments are population (ddof 0) ones, so that total = within + between exactly
+        (:func:`member_decomposition`); ``total_std_m`` is therefore sqrt((n - 1) / n) times
+        ``apogee_altitude_m.std``. Memory is O(members), the moments streamed per member.
     """
     run_dir = Path(run_dir)
     manifest = load_manifest(run_dir)
@@ -535,6 +821,12 @@ def summarize(run_dir):
     cols = (["status", "apogee_altitude_m"] + [f"landing_{s}_status" for s in SCENARIOS]
             + [c for pair in clouds.values() for c in pair])
     cols += [c for c in _EXTRA_OUTPUTS if c not in cols]
+    with_members = _parts_have(run_dir, MEMBER_COLUMN)
+    if with_members:
+        cols.append(MEMBER_COLUMN)
+    member_rows = {}
+    member_apogee = _MemberMoments(1)
+    member_landing = {s: _MemberMoments(2) for s in SCENARIOS}
     status_counts = {}
     scenario_status = {s: {} for s in SCENARIOS}
     rows = 0
@@ -548,28 +840,33 @@ def summarize(run_dir):
     for b in _iter_batches(run_dir, cols):
         st = b["status"]
         rows += st.size
-        labels, counts = np.unique(st.astype(str), return_counts=True)
-        for lab, cnt in zip(labels, counts):
-            status_counts[lab] = status_counts.get(lab, 0) + int(cnt)
+        _tally(status_counts, st)
         for s in SCENARIOS:
-            labels, counts = np.unique(b[f"landing_{s}_status"].astype(str), return_counts=True)
-            for lab, cnt in zip(labels, counts):
-                if lab:  # "" in runs written before per-scenario status
-                    scenario_status[s][lab] = scenario_status[s].get(lab, 0) + int(cnt)
+            _tally(scenario_status[s], b[f"landing_{s}_status"])
+        member = b.get(MEMBER_COLUMN)
+        if member is not None:
+            names, codes = _member_codes(member)
+            for name, k in zip(names, np.bincount(codes, minlength=len(names)).tolist()):
+                member_rows[name] = member_rows.get(name, 0) + k
         ok = st == "ok"
         ok_masks.append(ok)
         a = b["apogee_altitude_m"]
         m = ok & np.isfinite(a)
         apogee_vals.append(a[m])
         apogee_mask.append(m)
+        if member is not None:
+            member_apogee.add(names, codes[m], a[m])
         for name, (ce, cn) in clouds.items():
             e, n = b[ce], b[cn]
             m = _ok_points(b, ce, cn)
-            moments[name].add(np.column_stack([e[m], n[m]]))
+            points = np.column_stack([e[m], n[m]])
+            moments[name].add(points)
             if name.startswith("landing_"):
                 s = name[len("landing_"):]
                 dist_vals[s].append(np.hypot(e[m], n[m]))
                 dist_mask[s].append(m)
+                if member is not None:
+                    member_landing[s].add(names, codes[m], points)
                 if bnd is not None:
                     outside[s] += int(np.count_nonzero(~range_boundary.contains(bpoly, e[m], n[m])))
         for c in _EXTRA_OUTPUTS:
@@ -579,6 +876,8 @@ def summarize(run_dir):
     def cat(parts, dtype=float):
         return np.concatenate(parts) if parts else np.zeros(0, dtype=dtype)
 
+    for counts in scenario_status.values():
+        counts.pop("", None)  # runs written before per-scenario status
     ok_all = cat(ok_masks, bool)
     apogee = cat(apogee_vals)
     apogee_m = cat(apogee_mask, bool)
@@ -728,6 +1027,10 @@ def summarize(run_dir):
         "warnings": warnings,
         "until_decided": manifest.get("until_decided"),
     }
+    if with_members:
+        wind_block = manifest.get("wind") if isinstance(manifest.get("wind"), dict) else {}
+        summary["wind_members"] = _members_summary(wind_block.get("members"), member_rows,
+                                                   member_apogee, member_landing, scenarios)
     return _json_clean(summary)
 
 
@@ -963,6 +1266,8 @@ def format_summary(summary):
                 line += f", anytime-valid upper {o['upper_anytime']:.2e}"
             line += ")"
         out.append(line)
+    if summary.get("wind_members"):
+        out.extend(_member_lines(summary["wind_members"]))
     rule = summary.get("until_decided")
     if rule:
         out.append(f"until decided: {rule.get('stopped') or 'not finished'}")
@@ -971,6 +1276,38 @@ def format_summary(summary):
     for warning in summary.get("warnings") or []:
         out.append(f"warning: {warning}")
     return "\n".join(out)
+
+
+def _pct(fraction):
+    return "n/a" if fraction is None else f"{100 * fraction:.0f} %"
+
+
+def _member_lines(wm):
+    """Two lines of :func:`format_summary` for a run flying weather members."""
+    count = wm.get("count") or 0
+    per = list((wm.get("rockets_per_member") or {}).values())
+    window = wm.get("window")
+    labels = wm.get("labels") or []
+    if not window and wm.get("kind") == "time" and labels:
+        window = (labels[0], labels[-1])  # the file's steps, all flown
+    first = (f"wind members: {count} {member_kind_words(wm.get('kind'), count)}"
+             + (f" ({window[0]} to {window[1]})" if window else "")
+             + ("" if not per else f", {min(per)} rockets each" if min(per) == max(per)
+                else f", {min(per)} to {max(per)} rockets each"))
+    ap = wm.get("apogee_altitude_m") or {}
+    if ap.get("n"):
+        first += (f"; members explain {_pct(ap['between_fraction'])} of the apogee variance "
+                  f"(between {ap['between_std_m']:.0f} m, within {ap['within_std_m']:.0f} m std)")
+    parts = []
+    for s, blk in (wm.get("landing") or {}).items():
+        if blk.get("n"):
+            parts.append(f"{s} {_pct(blk['between_fraction'])} (between {blk['between_rms_m']:.0f} m"
+                         f" rms, within {blk['within_rms_m']:.0f} m rms)")
+    lines = [first]
+    if parts:
+        lines.append("  share of the landing spread (variance) the members explain: "
+                     + "; ".join(parts))
+    return lines + [f"  note: {note}" for note in wm.get("notes") or []]
 
 
 def sample_points(run_dir, east_col, north_col, max_points, n_valid=None):

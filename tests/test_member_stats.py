@@ -1,0 +1,330 @@
+"""Weather members as uncertainty (issue 12 item 3): the split of each spread into the part
+between the members and the part within them (stats.summarize's ``wind_members``), its text line
+and its report section.
+
+A member run is simulated: the parts of a run get a ``wind_member`` column (and, for a real run,
+their new SHA-256 in the manifest) and the manifest a ``wind.members`` block of the interface the
+runner writes. Every expected value is computed again here with numpy from the same rows.
+"""
+
+import json
+import math
+import shutil
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from conftest_post import frame, make_run
+from dispersion import cli, report, stats
+
+SPLIT = ("between", "within", "total")
+
+
+def _numpy_split(x, labels):
+    """Population within, between and total covariance of points x (n, d) grouped by labels."""
+    x = np.asarray(x, dtype=float).reshape(len(labels), -1)
+    mean = x.mean(axis=0)
+    between = np.zeros((x.shape[1], x.shape[1]))
+    within = np.zeros_like(between)
+    for g in np.unique(labels):
+        xg = x[labels == g]
+        dev = xg.mean(axis=0) - mean
+        between += len(xg) * np.outer(dev, dev)
+        within += (xg - xg.mean(axis=0)).T @ (xg - xg.mean(axis=0))
+    return within / len(x), between / len(x), np.cov(x.T, ddof=0).reshape(between.shape)
+
+
+def _add_members(run, label_of, block=None):
+    """Rewrite the run's parts with a ``wind_member`` column (``label_of(frame_of_part)`` gives the
+    labels), record each rewritten part's SHA-256 in the manifest, and add ``block`` as
+    ``manifest["wind"]["members"]``."""
+    manifest = json.loads((run / "manifest.json").read_text())
+    chunks = {c["file"].rsplit("/", 1)[-1]: c for c in manifest["chunks"]}
+    for path in stats.sample_files(run):
+        table = pq.read_table(path)
+        labels = np.asarray(label_of(table.to_pandas()), dtype=str)
+        pq.write_table(table.append_column(stats.MEMBER_COLUMN, pa.array(labels)), path)
+        chunks[path.name]["sha256"] = stats.file_sha256(path)
+    if block is not None:
+        wind = manifest.get("wind") if isinstance(manifest.get("wind"), dict) else {}
+        manifest["wind"] = {**wind, "members": block}
+    (run / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    return run
+
+
+def _block(labels, heights, speed, from_deg, nominal=0, kind="time", window=True):
+    """A ``manifest["wind"]["members"]`` block of the runner's interface, envelope from numpy."""
+    speed, from_deg = np.asarray(speed, float), np.asarray(from_deg, float)
+    east = -speed * np.sin(np.radians(from_deg))
+    north = -speed * np.cos(np.radians(from_deg))
+    mean_from = np.degrees(np.arctan2(-east.mean(axis=0), -north.mean(axis=0))) % 360.0
+    r = np.hypot(np.sin(np.radians(from_deg)).mean(axis=0), np.cos(np.radians(from_deg)).mean(axis=0))
+    q = np.quantile(speed, [0.0, 0.1, 0.5, 0.9, 1.0], axis=0)
+    return {
+        "kind": kind, "count": len(labels), "labels": list(labels), "nominal": labels[nominal],
+        "window": [labels[0], labels[-1]] if window else None, "sources": ["/data/weather/euroc.nc"],
+        "profiles": {"height_agl_m": list(heights), "speed_mps": speed.tolist(),
+                     "from_deg": from_deg.tolist(), "temperature_k": None},
+        "envelope": {"height_agl_m": list(heights), "speed_min_mps": q[0].tolist(),
+                     "speed_p10_mps": q[1].tolist(), "speed_median_mps": q[2].tolist(),
+                     "speed_p90_mps": q[3].tolist(), "speed_max_mps": q[4].tolist(),
+                     "mean_from_deg": mean_from.tolist(),
+                     "direction_spread_deg": np.degrees(np.sqrt(-2 * np.log(np.clip(r, 1e-12, 1)))).tolist()},
+    }
+
+
+# ------------------------------------------------------------------ the decomposition itself
+
+
+@pytest.mark.parametrize("d", [1, 2])
+def test_streamed_decomposition_matches_numpy(d):
+    """Per-member moments streamed in uneven batches give numpy's within and between covariance,
+    and within + between is the population covariance of all points (the law holds exactly)."""
+    rng = np.random.default_rng(4)
+    n, labels_all = 3001, np.array([f"m{k}" for k in range(7)])
+    labels = labels_all[rng.integers(0, 7, n)]
+    offset = {g: rng.normal(0, 50, d) for g in labels_all}
+    x = np.array([offset[g] for g in labels]) + rng.normal(0, 20, (n, d)) * rng.uniform(0.5, 2, d) + 1e4
+    acc = stats._MemberMoments(d)
+    for lo, hi in [(0, 1), (1, 700), (700, 701), (701, 2400), (2400, n)]:
+        acc.add(*stats._member_codes(labels[lo:hi]), x[lo:hi] if d > 1 else x[lo:hi, 0])
+    dec = stats.member_decomposition(acc.n, acc.mean, acc.m2)
+    within, between, total = _numpy_split(x, labels)
+    assert dec["n"] == n
+    np.testing.assert_allclose(dec["within"], within, rtol=1e-10)
+    np.testing.assert_allclose(dec["between"], between, rtol=1e-10)
+    np.testing.assert_allclose(dec["total"], total, rtol=1e-10)
+    np.testing.assert_allclose(dec["mean"], x.mean(axis=0), rtol=1e-12)
+
+
+def test_rows_without_a_label_are_left_out():
+    acc = stats._MemberMoments(1)
+    acc.add(*stats._member_codes(np.array(["a", "", "b", "a"])), np.array([1.0, 100.0, 3.0, 2.0]))
+    assert acc.labels == ["a", "b"] and acc.n.tolist() == [2, 1]
+    assert acc.member_mean("a")[1].tolist() == [1.5] and acc.member_mean("x") == (0, None)
+    assert stats.member_decomposition(acc.n, acc.mean, acc.m2)["n"] == 3
+    empty = stats._MemberMoments(2)
+    assert stats.member_decomposition(empty.n, empty.mean, empty.m2) is None
+
+
+def test_largest_separation_of_many_points_uses_the_hull_exactly():
+    rng = np.random.default_rng(0)
+    p = rng.normal(0, 100, (500, 2))
+    brute = np.sqrt(((p[:, None] - p[None]) ** 2).sum(-1)).max()
+    assert stats._max_separation(p) == pytest.approx(brute, rel=1e-12)
+    t = rng.uniform(-3, 7, 300)  # collinear: no hull
+    line = np.column_stack([2 + 3 * t, -1 + 4 * t])
+    assert stats._max_separation(line) == pytest.approx(5 * (t.max() - t.min()), rel=1e-9)
+    assert stats._max_separation(p[:1]) == 0.0
+
+
+# ------------------------------------------------------------- summarize on synthetic runs
+
+M = 5
+LABELS = [f"2023-10-13T{10 + k:02d}:00:00Z" for k in range(M)]
+
+
+def _member_of(f):
+    return np.array(LABELS)[f["sample_id"].to_numpy() % M]
+
+
+def test_between_fraction_is_one_when_each_member_lands_on_one_point(tmp_path):
+    """Landing points exactly at their member's mean: nothing varies within a member."""
+    n = 1000
+    centres = np.array([[1200.0, -300.0], [900.0, 400.0], [-200.0, 150.0], [50.0, -900.0], [600.0, 0.0]])
+    idx = np.arange(n) % M
+    run = _add_members(make_run(tmp_path, n=n, landings={"main": (centres[idx, 0], centres[idx, 1])}),
+                       _member_of)
+    blk = stats.summarize(run)["wind_members"]["landing"]["main"]
+    assert blk["between_fraction"] == pytest.approx(1.0, abs=1e-12)
+    assert blk["within_rms_m"] == pytest.approx(0.0, abs=1e-6)
+    assert blk["between_rms_m"] == pytest.approx(blk["total_rms_m"], rel=1e-12)
+    got = {m["label"]: (m["mean_east_m"], m["mean_north_m"]) for m in blk["members"]}
+    for k, label in enumerate(LABELS):
+        assert got[label] == pytest.approx(tuple(centres[k]), abs=1e-9)
+    brute = np.sqrt(((centres[:, None] - centres[None]) ** 2).sum(-1)).max()
+    assert blk["member_separation_m"] == pytest.approx(brute, rel=1e-12)
+
+
+def test_between_fraction_is_near_zero_when_members_do_not_matter(tmp_path):
+    """Labels drawn independently of the flight: the member means differ by sampling noise
+    only, whose expected share of the variance is about (M - 1) / N = 0.002 here; 0.02 is ten
+    times that."""
+    n = 2000
+    rng = np.random.default_rng(9)
+    draw = dict(zip(range(n), np.array(LABELS)[rng.integers(0, M, n)]))
+    run = _add_members(make_run(tmp_path, n=n), lambda f: [draw[i] for i in f["sample_id"]])
+    wm = stats.summarize(run)["wind_members"]
+    for s in ("main", "drogue", "ballistic"):
+        assert wm["landing"][s]["between_fraction"] < 0.02, s
+        assert wm["landing"][s]["within_rms_m"] > 0.95 * wm["landing"][s]["total_rms_m"]
+    assert wm["apogee_altitude_m"]["between_fraction"] < 0.02
+
+
+def test_member_labels_without_a_manifest_block_degrade(tmp_path):
+    """Parts with the column but a manifest without ``wind.members``: the labels come from the
+    samples, the manifest's keys are None, a note says so, and the report still renders."""
+    run = _add_members(make_run(tmp_path, n=200), _member_of)
+    summary = stats.write_summary(run)
+    wm = summary["wind_members"]
+    assert wm["labels"] == sorted(LABELS) and wm["count"] == M
+    assert wm["kind"] is None and wm["envelope"] is None and wm["nominal"] is None
+    assert wm["rockets_per_member"] == {label: 40 for label in LABELS}
+    assert any("no wind.members" in note for note in wm["notes"])
+    text = report.write_report(run, summary, exports=False).read_text()
+    assert "<h2 class=\"scenario\">Weather members</h2>" in text
+    assert "fig-wind_members" not in text and "wind profiles: not recorded" in text
+    assert "the 5 weather members" in text
+
+
+# ------------------------------------------------- end to end: a real run given members
+
+
+@pytest.fixture(scope="module")
+def member_run(tmp_path_factory):
+    """A real 40-rocket run in two chunks, and a copy of it given four members: each rocket's
+    member is a band of its main-parachute landing east coordinate (so the members matter),
+    and the member profiles are the run's wind scaled by 0.6 ... 1.5."""
+    out = tmp_path_factory.mktemp("members")
+    assert cli.main(["run", "-n", "40", "--seed", "5", "--chunk-size", "20", "--out", str(out),
+                     "--run-id", "plain", "--no-report"]) == 0
+    plain = out / "plain"
+    run = out / "members"
+    shutil.copytree(plain, run)
+    east = frame(plain)["landing_main_east_m"].to_numpy()
+    edges = np.nanquantile(east, [0.2, 0.45, 0.8])  # unequal members: 8, 10, 14, 8 rockets
+    labels = [f"2023-10-13T{h:02d}:00:00Z" for h in (8, 11, 14, 17)]  # 3-hourly steps
+
+    def label_of(f):
+        return np.array(labels)[np.searchsorted(edges, f["landing_main_east_m"].to_numpy())]
+
+    prof = json.loads((plain / "manifest.json").read_text())["wind"]["profile"]
+    heights = np.asarray(prof["height_agl_m"], float)
+    scale = np.array([0.6, 0.9, 1.2, 1.5])[:, None]
+    speed = scale * np.asarray(prof["speed_mps"], float)[None, :]
+    from_deg = (np.asarray(prof["from_deg"], float)[None, :] + 25.0 * scale) % 360.0
+    block = _block(labels, heights, speed, from_deg, nominal=1)
+    # the parts changed: a manifest still holding their old hashes must be told apart
+    _add_members(run, label_of, block)
+    return plain, run, labels
+
+
+def test_rewritten_parts_match_their_recorded_hashes(member_run, tmp_path):
+    plain, run, _ = member_run
+    assert stats.verify_parts(run) == []
+    stale = tmp_path / "stale"
+    shutil.copytree(run, stale)
+    shutil.copy(plain / "manifest.json", stale / "manifest.json")
+    assert len(stats.verify_parts(stale)) == 2  # both parts: bytes changed since written
+
+
+def test_member_statistics_match_numpy_on_the_same_rows(member_run):
+    _, run, labels = member_run
+    summary = stats.summarize(run)
+    wm = summary["wind_members"]
+    f = frame(run)
+    member = f[stats.MEMBER_COLUMN].to_numpy().astype(str)
+    assert wm["count"] == 4 and wm["kind"] == "time" and wm["labels"] == labels
+    assert wm["nominal"] == labels[1] and wm["window"] == [labels[0], labels[-1]]
+    block = json.loads((run / "manifest.json").read_text())["wind"]["members"]
+    assert wm["envelope"] == block["envelope"]
+    assert wm["rockets_per_member"] == {lab: int((member == lab).sum()) for lab in labels}
+    ok = (f["status"] == "ok").to_numpy()
+    a = f["apogee_altitude_m"].to_numpy()
+    m = ok & np.isfinite(a)
+    within, between, total = _numpy_split(a[m], member[m])
+    ap = wm["apogee_altitude_m"]
+    assert ap["n"] == int(m.sum())
+    for key, var in zip(SPLIT, (between, within, total)):
+        assert ap[f"{key}_std_m"] == pytest.approx(math.sqrt(var[0, 0]), rel=1e-9), key
+    assert ap["between_fraction"] == pytest.approx(between[0, 0] / total[0, 0], rel=1e-9)
+    assert ap["total_std_m"] == pytest.approx(np.std(a[m]), rel=1e-12)
+    for s in summary["scenarios"]:
+        e, n = f[f"landing_{s}_east_m"].to_numpy(), f[f"landing_{s}_north_m"].to_numpy()
+        m = ok & (f[f"landing_{s}_status"] == "ok").to_numpy() & np.isfinite(e) & np.isfinite(n)
+        x = np.column_stack([e[m], n[m]])
+        within, between, total = _numpy_split(x, member[m])
+        blk = wm["landing"][s]
+        assert blk["n"] == summary["landing"][s]["n"] == int(m.sum())
+        for key, cov in zip(SPLIT, (between, within, total)):
+            assert blk[f"{key}_rms_m"] == pytest.approx(math.sqrt(np.trace(cov)), rel=1e-9), (s, key)
+        assert blk["between_fraction"] == pytest.approx(np.trace(between) / np.trace(total), rel=1e-9)
+        lam = np.sort(np.linalg.eigvalsh(between))[::-1]
+        assert blk["between_semi_major_m"] == pytest.approx(math.sqrt(lam[0]), rel=1e-9)
+        assert blk["between_semi_minor_m"] == pytest.approx(math.sqrt(lam[1]), rel=1e-6, abs=1e-6)
+        means = pd.DataFrame(x, columns=["e", "n"]).groupby(member[m]).agg(["mean", "size"])
+        assert [r["label"] for r in blk["members"]] == [lab for lab in labels if lab in means.index]
+        for r in blk["members"]:
+            assert r["n"] == means.loc[r["label"], ("e", "size")]
+            assert r["mean_east_m"] == pytest.approx(means.loc[r["label"], ("e", "mean")], rel=1e-12)
+            assert r["mean_north_m"] == pytest.approx(means.loc[r["label"], ("n", "mean")], rel=1e-12)
+    # the members are bands of the main landing's east coordinate: they must matter there
+    assert wm["landing"]["main"]["between_fraction"] > 0.5
+
+
+def test_a_run_without_members_is_unchanged(member_run):
+    """The plain run has no ``wind_members``, and the member run's summary is the plain one's
+    plus that key alone (the same rockets, only labelled)."""
+    plain, run, _ = member_run
+    before = stats.summarize(plain)
+    after = stats.summarize(run)
+    assert "wind_members" not in before
+    assert "wind members" not in stats.format_summary(before)
+    wm = after.pop("wind_members")
+    assert after == before
+    text = stats.format_summary({**after, "wind_members": wm})
+    assert "wind members: 4 time steps (2023-10-13T08:00:00Z to 2023-10-13T17:00:00Z)" in text
+    main = wm["landing"]["main"]
+    assert (f"main {100 * main['between_fraction']:.0f} % (between {main['between_rms_m']:.0f} m rms, "
+            f"within {main['within_rms_m']:.0f} m rms)") in text
+
+
+def test_report_has_the_weather_members_section(member_run):
+    plain, run, labels = member_run
+    summary = stats.write_summary(run)
+    text = report.write_report(run, summary, exports=False).read_text()
+    wm = summary["wind_members"]
+    assert "<h2 class=\"scenario\">Weather members</h2>" in text
+    assert "fig-wind_members" in text and (run / "figures" / "wind_members.png").is_file()
+    assert "Across the 4 time steps (every 3 h) of the window 2023-10-13T08:00:00Z to 2023-10-13T17:00:00Z:" in text
+    main = wm["landing"]["main"]
+    assert (f"within one time step, the other uncertainties spread it {report._length(main['within_rms_m'])} "
+            "rms") in text
+    assert f"The members explain {100 * main['between_fraction']:.0f} % of the spread" in text
+    assert f"<td class='l'>{labels[1]} (nominal)</td>" in text
+    assert "Weather members</td><td>The 4 time steps (every 3 h)" in text  # the run facts
+    # section order: after the landing zones, before the sensitivity
+    assert text.index("Landing zones") < text.index("Weather members</h2>") < text.index("What drives")
+    plain_text = report.write_report(plain, stats.write_summary(plain), exports=False).read_text()
+    assert "Weather members" not in plain_text and "fig-wind_members" not in plain_text
+
+
+def test_member_maps_differ_from_plain_maps_only_by_the_member_marks(member_run):
+    """The landing maps of a member run carry the member means (drawn pixels differ); the
+    figure helpers accept a run without members unchanged."""
+    plain, run, _ = member_run
+    summary = stats.summarize(run)
+    blk = summary["landing"]["main"]
+    pts = stats.sample_points(run, "landing_main_east_m", "landing_main_north_m", 500, n_valid=blk["n"])
+    with_marks = report._png(report._map_figure("main", blk, pts, None, summary["wind_members"]["landing"]["main"]))
+    without = report._png(report._map_figure("main", blk, pts, None))
+    assert with_marks != without
+    assert report._png(report._map_figure("main", blk, pts, None, None)) == without
+
+
+def test_members_figure_degrades_to_what_is_recorded(member_run):
+    """Profiles without an envelope, or an envelope without profiles: a figure of what is there;
+    neither: no figure (the section says so)."""
+    _, run, _ = member_run
+    summary = stats.summarize(run)
+    block = json.loads((run / "manifest.json").read_text())["wind"]["members"]
+    wm = summary["wind_members"]
+    no_env = {k: v for k, v in wm.items() if k != "envelope"}
+    for w, b in ((wm, {}), (no_env, {"profiles": block["profiles"]}), (wm, block)):
+        fig = report._members_figure(w, b, summary)
+        assert fig is not None
+        assert report._png(fig)[:8] == b"\x89PNG\r\n\x1a\n"
+    assert report._members_figure(no_env, {}, summary) is None
