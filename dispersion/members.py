@@ -90,7 +90,7 @@ def _weather_members(path, site, window):
         label = f"{p.time} #{p.number}" if several else p.time
         out.append(WindMember(label, atmosphere.Atmosphere.from_sounding(p, site.elevation_m),
                               p.wind_profile(), {"file": str(path), **p.record()}))
-    return out, ("number" if several and len(chosen) == 1 else "time")
+    return out, ("time" if not several else "number" if len(chosen) == 1 else "time_number")
 
 
 def _file_members(paths, site, site_atmosphere, wind_time):
@@ -135,7 +135,8 @@ def load(site, site_atmosphere, *, weather_file=None, files=None, window=None,
 
     Returns
     -------
-    (tuple of WindMember, kind) with kind ``"time"``, ``"number"`` or ``"file"``.
+    (tuple of WindMember, kind) with kind ``"time"``, ``"number"`` (one instant's ensemble),
+    ``"time_number"`` (time steps x ensemble members) or ``"file"``.
     """
     if (weather_file is None) == (files is None):
         raise ValueError("give either a weather file or member files")

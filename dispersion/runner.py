@@ -168,9 +168,9 @@ def describe_inputs(inputs: Inputs) -> list[str]:
         lines.append(f"wind: {inputs.wind_file} (--wind, replaces the site's wind)")
     if inputs.members_kind is not None:
         env = inputs.env
-        what = {"time": "time steps", "number": "ensemble members", "file": "wind files"}
+        from dispersion.stats import member_kind_words
         window = f" in {inputs.wind_window[0]}/{inputs.wind_window[1]}" if inputs.wind_window else ""
-        lines.append(f"weather members: {len(env.members)} {what[inputs.members_kind]}{window}, "
+        lines.append(f"weather members: {len(env.members)} {member_kind_words(inputs.members_kind)}{window}, "
                      f"one per rocket (nominal flight: {inputs.nominal_member})")
     return lines
 

@@ -622,6 +622,8 @@ def _spearman(x, y_rank):
 
 _MEMBER_KINDS = {"time": ("time step", "time steps"),
                  "number": ("ensemble member", "ensemble members"),
+                 "time_number": ("time step of one ensemble member",
+                                 "time steps x ensemble members"),
                  "file": ("wind file", "wind files")}
 
 

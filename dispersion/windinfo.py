@@ -304,10 +304,12 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
         block["members"] = members.manifest_block(
             env, members_kind, block["profile"]["height_agl_m"], window=inputs.wind_window,
             nominal=inputs.nominal_member)
+        from dispersion.stats import member_kind_words
+
+        sources = ", ".join(Path(x).name for x in block["members"]["sources"])
         block["description"] = (f"{len(env.members)} weather members ("
-                                f"{ {'time': 'time steps', 'number': 'ensemble members', 'file': 'wind files'}[members_kind]}"
-                                f") of {', '.join(Path(x).name for x in block['members']['sources'])}, "
-                                f"one per rocket; nominal: {inputs.nominal_member}")
+                                f"{member_kind_words(members_kind)}) of {sources}, one per "
+                                f"rocket; nominal: {inputs.nominal_member}")
 
     warnings = block["warnings"]
     lat, lon = (station or {}).get("latitude_deg"), (station or {}).get("longitude_deg")

@@ -222,7 +222,7 @@ def test_ensemble_members_at_one_instant(tmp_path):
     np.testing.assert_allclose(speeds, [5.0, 8.0, 11.0], rtol=1e-6)
     # the whole file: 2 steps x 3 numbers
     both = runner.load_inputs(ROCKET, site_file(tmp_path), path, None, [])
-    assert len(both.env.members) == 6 and both.members_kind == "time"
+    assert len(both.env.members) == 6 and both.members_kind == "time_number"
 
 
 def test_several_wind_files_are_members(tmp_path):
