@@ -68,15 +68,15 @@ def _weather_members(path, site, window):
     times = weather.file_times(path)
     numbers = weather.file_members(path)
     if window is None:
-        if not times:
-            raise ConfigError(f"{path}: the file holds a single instant; weather members need "
-                              f"several time steps or ensemble members")
-        chosen = times
+        if len(times) <= 1 and len(numbers) <= 1:
+            raise ConfigError(f"{path}: the file holds a single instant and no ensemble; "
+                              f"weather members need several time steps or ensemble members")
+        chosen = times or [None]
     elif window[0] == window[1]:
         chosen = [window[0]]  # one instant (between steps if need be): its ensemble
     else:
-        lo, hi = (weather._posix(weather.parse_time(w)) for w in window)
-        chosen = [t for t in times if lo <= weather._posix(weather.parse_time(t)) <= hi]
+        lo, hi = (weather.parse_time(w) for w in window)
+        chosen = [t for t in times if lo <= weather.parse_time(t) <= hi]
         if not chosen:
             span = f"{times[0]} to {times[-1]}" if times else "one instant"
             raise ConfigError(f"{path}: no time step of the file lies in the window "

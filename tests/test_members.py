@@ -183,25 +183,26 @@ def test_manifest_records_members_and_their_envelope(tmp_path):
     assert man["wind"]["weather"]["time"] == "2023-10-13T10:00:00Z"
 
 
-def ensemble_file(path, numbers=(0, 1, 2)):
+def ensemble_file(path, numbers=(0, 1, 2), times=(1697155200, 1697176800)):
     """An ERA5-layout (NetCDF4) file with an ensemble `number` dimension: member k blows
     5 + 3 k m/s from the west at every level."""
     with netCDF4.Dataset(path, "w", format="NETCDF4") as ds:
         levels = np.array([1000.0, 850.0, 700.0, 500.0])
         heights = np.array([100.0, 1500.0, 3000.0, 5600.0])
-        for name, size in (("number", len(numbers)), ("valid_time", 2), ("pressure_level", 4),
+        for name, size in (("number", len(numbers)), ("valid_time", len(times)),
+                           ("pressure_level", 4),
                            ("latitude", 3), ("longitude", 3)):
             ds.createDimension(name, size)
         ds.createVariable("number", "i8", ("number",))[:] = numbers
         t = ds.createVariable("valid_time", "i8", ("valid_time",))
         t.units = "seconds since 1970-01-01"
-        t[:] = [1697155200, 1697176800]  # 2023-10-13T00:00Z, 06:00Z
+        t[:] = times  # default 2023-10-13T00:00Z, 06:00Z
         ds.createVariable("pressure_level", "f8", ("pressure_level",))[:] = levels
         ds.variables["pressure_level"].units = "hPa"
         ds.createVariable("latitude", "f8", ("latitude",))[:] = [40.0, 39.5, 39.0]
         ds.createVariable("longitude", "f8", ("longitude",))[:] = [-9.0, -8.5, -8.0]
         dims = ("number", "valid_time", "pressure_level", "latitude", "longitude")
-        shape = (len(numbers), 2, 4, 3, 3)
+        shape = (len(numbers), len(times), 4, 3, 3)
         u = np.broadcast_to((5.0 + 3.0 * np.arange(len(numbers)))[:, None, None, None, None], shape)
         ds.createVariable("u", "f4", dims)[:] = u
         ds.createVariable("v", "f4", dims)[:] = np.zeros(shape)
@@ -352,3 +353,20 @@ def test_members_combine_with_turbulence(tmp_path):
     d = np.hypot(a["landing_main_east_m"] - b["landing_main_east_m"],
                  a["landing_main_north_m"] - b["landing_main_north_m"])
     assert np.all(np.isfinite(d)) and np.median(d) > 5.0
+
+
+def test_a_single_instant_without_an_ensemble_is_refused(tmp_path, capsys):
+    single = ensemble_file(tmp_path / "one.nc", numbers=(0,), times=(1697155200,))
+    with pytest.raises(ConfigError, match="single instant and no ensemble"):
+        runner.load_inputs(ROCKET, site_file(tmp_path), single, None, [])
+    # one instant, three numbers: the ensemble; one number, two steps: the steps
+    ens = ensemble_file(tmp_path / "ens.nc", times=(1697155200,))
+    inputs = runner.load_inputs(ROCKET, site_file(tmp_path), ens, None, [])
+    assert inputs.members_kind == "number" and len(inputs.env.members) == 3
+    steps = ensemble_file(tmp_path / "steps.nc", numbers=(0,))
+    inputs = runner.load_inputs(ROCKET, site_file(tmp_path), steps, None, [])
+    assert inputs.members_kind == "time" and len(inputs.env.members) == 2
+    # a window holding no step is refused
+    code, _ = run_cli(tmp_path, "--wind", WEATHER / "bella_lui_weather_data_ERA5.nc",
+                      "--wind-members", "--wind-window", "2020-02-22T14:00Z/2020-02-22T17:00Z")
+    assert code == 2 and "no time step of the file lies in the window" in err_line(capsys)
