@@ -46,7 +46,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from dispersion import __version__, config, flight, runner, sequential, stats
+from dispersion import __version__, config, flight, runner, sequential, stats, windinfo
 from dispersion import boundary as range_boundary
 from dispersion import wind as wind_mod
 from dispersion.errors import ConfigError
@@ -243,11 +243,7 @@ def _ellipse_margin(xy: np.ndarray, poly, site_cfg: dict) -> dict:
     without an ok landing); the ellipse as ``stats.summarize`` builds it."""
     if xy.shape[0] == 0:
         return {"margin_99_m": None, "center_east_m": None, "center_north_m": None}
-    mo = stats._Moments(2)
-    mo.add(xy)
-    lam, vec = stats._principal_axes(mo.cov())
-    d2 = stats._mahalanobis2(xy[:, 0], xy[:, 1], mo.mean, lam, vec)
-    blk = stats.ellipse_block(mo, d2, site_cfg)
+    blk = stats.cloud_ellipses(xy[:, 0], xy[:, 1], site_cfg)
     e99 = next(e for e in blk["ellipses"] if e["p"] == 0.99)
     margin = range_boundary.ellipse_margin_m(poly, e99["center_east_m"], e99["center_north_m"],
                                              e99["semi_major_m"], e99["semi_minor_m"],
@@ -559,6 +555,10 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
         raise ConfigError(f"{inputs.site.path}: [range] `boundary_deg`: `dispersion limits` "
                           f"needs a range boundary to count landings outside")
     cell_wind(inputs, dirs[0], spds[-1])  # a wind that cannot be shaped fails before writing
+    # what `run` warns of the wind data (a far station, data stopping below the apogee, ...)
+    # holds for the cells' shape too
+    nominal = flight.fly(inputs.vehicle, inputs.env, n=1).columns["apogee_altitude_m"][0]
+    windinfo.warn(inputs, float(nominal) if np.isfinite(nominal) else None)
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError(f"{out_dir}: --out is not a directory")
     if old is not None:

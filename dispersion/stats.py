@@ -98,6 +98,7 @@ __all__ = [
     "load_manifest",
     "sample_files",
     "member_decomposition",
+    "cloud_ellipses",
     "member_kind_words",
 ]
 
@@ -523,6 +524,23 @@ def _quantiles(values):
         "p99": float(q[4]),
         "max": float(v.max()),
     }
+
+
+def cloud_ellipses(east_m, north_m, site_config):
+    """:func:`ellipse_block` of a cloud held in memory: east and north [m], shape (n,) each.
+
+    The same moments, principal axes and Mahalanobis distances :func:`summarize` streams over a
+    run's parts, for a caller that has the points at hand (``dispersion limits``' cells).
+    """
+    xy = np.column_stack([np.asarray(east_m, float), np.asarray(north_m, float)])
+    mo = _Moments(2)
+    if xy.shape[0]:
+        mo.add(xy)
+        lam, vec = _principal_axes(mo.cov())
+        d2 = _mahalanobis2(xy[:, 0], xy[:, 1], mo.mean, lam, vec)
+    else:
+        d2 = np.zeros(0)
+    return ellipse_block(mo, d2, site_config)
 
 
 def ellipse_block(moments, d2, site_config):

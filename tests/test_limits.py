@@ -253,3 +253,15 @@ def test_a_dask_cluster_gives_the_same_table(site, tmp_path):
     local, dask = (json.loads((tmp_path / r / "limits.json").read_text())["cells"]
                    for r in ("local", "dask"))
     assert local == dask
+
+
+def test_limits_warns_of_the_wind_data_as_run_does(site, tmp_path, capsys):
+    short = tmp_path / "short.csv"
+    short.write_text("altitude_m,speed_mps,from_deg\n0,2,250\n10,3,250\n300,6,260\n")
+    argv = ["limits", str(config.default_rocket_path()), str(site), "--wind", str(short),
+            "--directions", "0", "--speeds", "4", "-n", "10", "--seed", "3", "--out",
+            str(tmp_path), "--run-id", "w", "--max-outside", "0.2", "--no-report"]
+    assert cli.main(argv) == 0
+    err = capsys.readouterr().err
+    warning = [x for x in err.splitlines() if x.startswith("dispersion: warning:")]
+    assert any("short.csv" in x and "below the apogee" in x for x in warning), err
