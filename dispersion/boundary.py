@@ -41,6 +41,11 @@ __all__ = ["validate", "enu_vertices", "polygon", "contains", "ellipse_margin_m"
 
 KEY = "[range] `boundary_deg`"
 MIN_WIDTH_M = 0.1  # mean width (2 area / perimeter of the hull) below which points are "on a line"
+#: Vertices further from the pad than this are refused [km]. The boundary is drawn on the pad's
+#: tangent plane, where a point at surface distance s from the pad sits at R sin(s / R), short by
+#: s^3 / (6 R^2): 33 m at 200 km, 4 km at 1,000 km (R = 6,371 km), by then no range's boundary
+#: but a typo (a dropped minus sign, a longitude in the latitude's place).
+MAX_VERTEX_DISTANCE_KM = 1000.0
 OUTLINE_SPACING_M = 0.5  # target distance between ellipse outline samples
 OUTLINE_MIN, OUTLINE_MAX = 64, 1 << 16  # bounds on the number of outline samples
 _QUAD_SEGS = 64  # buffer arcs: 4 * 64 segments per full circle
@@ -308,6 +313,15 @@ def validate(points_deg, pad_lat_deg, pad_lon_deg, pad_elevation_m, where=KEY):
                           f"[-180, 360], got {list(points_deg[k])!r}")
 
     pad = (float(pad_lat_deg), float(pad_lon_deg), float(pad_elevation_m))
+    from dispersion.windinfo import great_circle_km
+
+    far = great_circle_km(pad[0], pad[1], lat, lon)
+    if np.any(far > MAX_VERTEX_DISTANCE_KM):
+        k = int(np.argmax(far))
+        raise ConfigError(f"{where} point {int(index[k])} {list(points_deg[int(index[k])])!r} "
+                          f"is {far[k]:,.0f} km from the pad, more than "
+                          f"{MAX_VERTEX_DISTANCE_KM:,.0f} km: a typo (a sign, swapped "
+                          f"latitude and longitude)?")
     east, north = enu_vertices(pts, *pad)
     xy = np.column_stack([east, north])
     hull = shapely.convex_hull(shapely.multipoints(xy))

@@ -62,6 +62,10 @@ BAD = {
                                     r"latitude 133\.8"),
     "latitude beyond 90": ([[38.46, 133.62], [98.46, 133.80], [38.33, 133.80]],
                            r"point 1 must have \|latitude\| <= 90"),
+    # a dropped minus sign: 33.62 W instead of E, 5,800 km away
+    "vertex far away": ([[38.46, 33.62], [38.46, 33.80], [38.33, 33.80], [38.33, -33.62]],
+                        r"point 3 \[38\.33, -33\.62\] is 5,\d{3} km from the pad, more than "
+                        r"1,000 km"),
     "longitude beyond 360": ([[38.46, 33.62], [38.46, 433.80], [38.33, 33.80]],
                              r"point 1 must have \|latitude\| <= 90 and longitude in \[-180, 360\]"),
 }
