@@ -657,6 +657,11 @@ def load_rocket(path: str | Path) -> RocketConfig:
                          f"({listed}); give the designation of the one flown")
     if motor.name is not None and designations and motor.name not in designations:
         mt._fail("name", f"= {motor.name!r} is none of the motors in {motor.file}: {listed}")
+    chosen = motor.name if motor.name is not None else (designations[:1] or [None])[0]
+    if chosen is not None and designations.count(chosen) > 1:
+        mt._fail("name", f"= {chosen!r} names {designations.count(chosen)} motors in "
+                         f"{motor.file}; which one is flown is ambiguous: keep one of them in "
+                         f"the file")
     mt.done()
 
     drogue = main = None

@@ -326,6 +326,9 @@ def _pick(path: Path, names: list, name: str | None, what: str) -> int:
         return 0
     if name not in names:
         raise ConfigError(f"{path}: no {what} {name!r}; the file holds {listed}")
+    if names.count(name) > 1:
+        raise ConfigError(f"{path}: {names.count(name)} motors are called {name!r}; which one "
+                          f"is flown is ambiguous: keep one of them in the file")
     return names.index(name)
 
 

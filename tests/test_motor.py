@@ -371,6 +371,12 @@ def test_multi_motor_file_selection(tmp_path):
     raises_config_error(p, "'C300'", "'A100', 'B200'", name="C300")
 
 
+def test_a_designation_given_twice_is_ambiguous(tmp_path):
+    p = write(tmp_path, "twice.eng", TWO_MOTORS.replace("B200", "A100"))
+    assert motor_names(p) == ("A100", "A100")
+    raises_config_error(p, "2 motors are called 'A100'", "ambiguous", name="A100")
+
+
 def test_crlf_bom_no_trailing_newline_and_trailing_comments(tmp_path):
     text = "\ufeff; c\r\nX1 29 100 5 0.05 0.1 ZZ ; trailing\r\n0.2 10 ; c\r\n0.5 0"
     m = load_motor(write(tmp_path, "x.eng", text))
