@@ -10,7 +10,8 @@ alternate A B A B ... so that a change in the host's load hits both, and each ch
 
 * the wall time of ``runner.run`` (inputs, nominal flight, chunks, statistics; report off);
 * the CPU time of the workers (getrusage of the reaped children, once loky's executor is shut
-  down) and the chunks' summed wall time, which is what members could make dearer: the lookups by member index and the member tables' cache footprint;
+  down) and the chunks' summed wall time, which is what members could make dearer: the
+  lookups by member index and the member tables' cache footprint;
 * the parent's and workers' peak resident sets [MB].
 
 The ratio members / one profile is printed per pair and as the median over pairs, for the wall
@@ -74,7 +75,8 @@ me = resource.getrusage(resource.RUSAGE_SELF)
 manifest = json.loads((run_dir / "manifest.json").read_text())
 print(json.dumps({"wall_s": wall, "children_cpu_s": children.ru_utime + children.ru_stime,
                   "self_cpu_s": me.ru_utime + me.ru_stime,
-                  "parent_peak_mb": me.ru_maxrss / 1024, "children_peak_mb": children.ru_maxrss / 1024,
+                  "parent_peak_mb": me.ru_maxrss / 1024,
+                  "children_peak_mb": children.ru_maxrss / 1024,
                   "chunk_wall_s": sum(c.get("seconds", 0.0) for c in manifest["chunks"]),
                   "rocket_steps": sum(c.get("rocket_steps", 0) for c in manifest["chunks"]),
                   "members": (manifest.get("wind_members") or {}).get("count", 1)}))

@@ -89,7 +89,8 @@ class Inputs:
     wind_file: Path | None
     wind_time: str | None = None  # --wind-time, ISO UTC: the instant flown from a weather file
     # weather members (dispersion.members): what differs between them ("time", "number",
-    # "file"; None without members), the member files (or the weather file) and the window
+    # "time_number", "file"; None without members), the member files (or the weather file) and
+    # the window
     members_kind: str | None = None
     member_files: tuple = ()
     wind_window: tuple | None = None
@@ -167,11 +168,13 @@ def describe_inputs(inputs: Inputs) -> list[str]:
     if inputs.wind_file is not None:
         lines.append(f"wind: {inputs.wind_file} (--wind, replaces the site's wind)")
     if inputs.members_kind is not None:
-        env = inputs.env
         from dispersion.stats import member_kind_words
-        window = f" in {inputs.wind_window[0]}/{inputs.wind_window[1]}" if inputs.wind_window else ""
-        lines.append(f"weather members: {len(env.members)} {member_kind_words(inputs.members_kind)}{window}, "
-                     f"one per rocket (nominal flight: {inputs.nominal_member})")
+
+        window = (f" in {inputs.wind_window[0]}/{inputs.wind_window[1]}" if inputs.wind_window
+                  else "")
+        lines.append(f"weather members: {len(inputs.env.members)} "
+                     f"{member_kind_words(inputs.members_kind)}{window}, one per rocket "
+                     f"(nominal flight: {inputs.nominal_member})")
     return lines
 
 
