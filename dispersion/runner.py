@@ -170,11 +170,11 @@ def describe_inputs(inputs: Inputs) -> list[str]:
     if inputs.members_kind is not None:
         from dispersion.stats import member_kind_words
 
+        count = len(inputs.env.members)
         window = (f" in {inputs.wind_window[0]}/{inputs.wind_window[1]}" if inputs.wind_window
                   else "")
-        lines.append(f"weather members: {len(inputs.env.members)} "
-                     f"{member_kind_words(inputs.members_kind)}{window}, one per rocket "
-                     f"(nominal flight: {inputs.nominal_member})")
+        lines.append(f"weather members: {count} {member_kind_words(inputs.members_kind, count)}"
+                     f"{window}, one per rocket (nominal flight: {inputs.nominal_member})")
     return lines
 
 

@@ -307,9 +307,10 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
         from dispersion.stats import member_kind_words
 
         sources = ", ".join(Path(x).name for x in block["members"]["sources"])
-        block["description"] = (f"{len(env.members)} weather members ("
-                                f"{member_kind_words(members_kind)}) of {sources}, one per "
-                                f"rocket; nominal: {inputs.nominal_member}")
+        count = len(env.members)
+        block["description"] = (f"{count} weather member{'s' if count > 1 else ''} ("
+                                f"{member_kind_words(members_kind, count)}) of {sources}, one "
+                                f"per rocket; nominal: {inputs.nominal_member}")
 
     warnings = block["warnings"]
     lat, lon = (station or {}).get("latitude_deg"), (station or {}).get("longitude_deg")

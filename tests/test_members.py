@@ -370,3 +370,13 @@ def test_a_single_instant_without_an_ensemble_is_refused(tmp_path, capsys):
     code, _ = run_cli(tmp_path, "--wind", WEATHER / "bella_lui_weather_data_ERA5.nc",
                       "--wind-members", "--wind-window", "2020-02-22T14:00Z/2020-02-22T17:00Z")
     assert code == 2 and "no time step of the file lies in the window" in err_line(capsys)
+
+
+def test_one_member_is_worded_as_one(tmp_path):
+    inputs = runner.load_inputs(ROCKET, site_file(tmp_path), EUROC23, None, [],
+                                "2023-10-13T08:00Z/2023-10-13T08:30Z")
+    line = runner.describe_inputs(inputs)[-1]
+    assert line.startswith("weather members: 1 time step in ") and "steps" not in line
+    from dispersion import windinfo
+    assert windinfo.describe(inputs, 3000.0)["description"].startswith(
+        "1 weather member (time step) of euroc_2023_all_windows.nc")
