@@ -52,7 +52,7 @@ DEFAULT_N = 5000
 #: ``--until-decided`` defaults: at most this many rockets, judged after every chunk of this size
 UNTIL_DECIDED_N = 20_000
 UNTIL_DECIDED_CHUNK = 1000
-DEFAULT_CHUNK = 4000  # ~230 MB per worker; per-step overhead is amortised over more rockets
+DEFAULT_CHUNK = 8192  # = flight.MAX_BATCH: one batch per chunk, the per-step overhead over the most rockets
 INPUTS = "inputs"  # the run's copies of its input files
 ATTEMPT = ".attempt-"  # samples/.attempt-NNNNN-<pid>-<uuid>: one per attempt to fly chunk NNNNN
 
@@ -626,7 +626,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         wind_window: str | None = None) -> Path:
     """Fly a Monte Carlo run and write ``out_dir/<run_id>/`` (SPEC 3.4). Returns the run dir.
 
-    ``n``, ``chunk_size``, ``sampler`` default to 5000, 4000 and ``random``; when resuming, what
+    ``n``, ``chunk_size``, ``sampler`` default to 5000, 8192 and ``random``; when resuming, what
     is not given (the rocket and site files included) is taken from the run's manifest, and what
     is given must match it. Raises ConfigError (nothing written) for bad inputs. Once the run
     directory exists, KeyboardInterrupt (Ctrl-C, and SIGTERM through the CLI's handler) becomes
@@ -955,8 +955,9 @@ def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, job
         bar.update(info["rows"])
 
     try:
-        if jobs == 1 and backend == "loky":
-            # in-process: no worker start-up, and the same code path as a worker
+        if backend == "loky" and (jobs == 1 or len(todo) == 1):
+            # in-process: no worker start-up, and the same code path as a worker (one chunk
+            # keeps one worker busy whatever --jobs says)
             for call in calls(todo):
                 func, args, kwargs = call
                 record(func(*args, **kwargs))
