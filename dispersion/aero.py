@@ -26,6 +26,7 @@ from typing import Protocol
 
 import numpy as np
 
+from dispersion.arrays import clip
 from dispersion.errors import ConfigError
 
 GAMMA = 1.4
@@ -640,7 +641,7 @@ class DragTable:
             return np.interp(mach, self.mach, self.cd_values)
         inv_cell, seg_of_cell, slope = self._cells
         knots = self.mach
-        x = np.clip(mach, knots[0], knots[-1])
+        x = clip(mach, knots[0], knots[-1])
         # fmax: a NaN Mach (a rocket gone non-finite) must index the table, and stay NaN
         cell = np.minimum(np.fmax((x - knots[0]) * inv_cell, 0.0), seg_of_cell.size - 1)
         s = seg_of_cell.take(cell.astype(np.intp))
@@ -1471,7 +1472,7 @@ def uniform_lookup(step, columns, x):
     list of ndarray, each shape (N,)
     """
     last = columns[0].size - 1
-    t = np.clip(np.asarray(x, dtype=float) * (1.0 / step), 0.0, float(last))
+    t = clip(np.asarray(x, dtype=float) * (1.0 / step), 0.0, float(last))
     i = np.minimum(np.fmax(t, 0.0).astype(np.intp), last - 1)
     frac = t - i
     out = []

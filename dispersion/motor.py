@@ -40,6 +40,7 @@ from xml.parsers import expat
 
 import numpy as np
 
+from dispersion.arrays import clip
 from dispersion.errors import ConfigError
 
 ACCEPTED_FORMATS = ".eng (RASP), .rse (RockSim XML) or .csv (two columns time_s,thrust_n)"
@@ -184,7 +185,7 @@ class Motor:
 
     def _unit_impulse(self, tau):
         """Exact impulse of the unperturbed curve from 0 to ``tau`` (clipped to the burn). [N s]"""
-        tau = np.clip(tau, 0.0, self.time_s[-1])
+        tau = clip(tau, 0.0, self.time_s[-1])
         k = np.searchsorted(self._inner_knots, tau, side="right")
         dt = tau - self.time_s[k]
         # Within segment k thrust is F_k + slope_k dt, so its integral is a quadratic in dt.

@@ -142,8 +142,8 @@ class Flight:
     def _step_sizes(self, rows: Rows, extras):
         s = self.schedule
         ph = rows.a["phase"]
-        h = np.select([ph == RAIL, ph == BOOST, ph == COAST], [s.rail_s, s.boost_s, s.coast_s],
-                      default=s.freefall_s)
+        h = np.where(ph == RAIL, s.rail_s, np.where(ph == BOOST, s.boost_s, np.where(
+            ph == COAST, s.coast_s, s.freefall_s)))
         desc = ph == DESCENT
         if self._descent:
             a = rows.a

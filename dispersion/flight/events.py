@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dispersion.arrays import clip
 from dispersion.flight.state import BOOST, COAST, DESCENT, RAIL, Rows
 
 #: State events, by index into the rows of :func:`event_functions`.
@@ -50,7 +51,7 @@ def hermite_root(g0, d0, g1, d1, h):
     result is the root to rounding, not to the bisection's 2^-k."""
     lo, hi = np.zeros_like(g0), np.ones_like(g0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        th = np.clip(g0 / (g0 - g1), 0.0, 1.0)
+        th = clip(g0 / (g0 - g1), 0.0, 1.0)
     for _ in range(16):
         t2, t3 = th * th, th * th * th
         val = ((2 * t3 - 3 * t2 + 1) * g0 + (t3 - 2 * t2 + th) * h * d0
@@ -63,7 +64,7 @@ def hermite_root(g0, d0, g1, d1, h):
             nxt = th - val / der
         inside = np.isfinite(nxt) & (nxt >= lo) & (nxt <= hi)
         th = np.where(inside, nxt, 0.5 * (lo + hi))
-    return np.clip(th, 1e-12, 1.0)
+    return clip(th, 1e-12, 1.0)
 
 def time_events(rows: Rows, knots):
     """The next known event time of each row (inf if none): knots, burnout, openings."""

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from dispersion import aero, gravity, wind as wind_mod
+from dispersion.arrays import clip
 from dispersion.flight.state import DONE, RAIL, Rows
 
 
@@ -87,7 +88,7 @@ class PointMassForces:
     def lookup(self, up, member=None):
         """Environment at heights ``up`` [m]: rho, a, wind_e, wind_n (and mu, if needed);
         ``member`` (the rows' member indices) with weather members, else None."""
-        x = np.clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
+        x = clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
         # A NaN height (a rocket gone non-finite within a stage) must not index out of the
         # table: fmax sends it to row 0 and f = x - i keeps it NaN, so the row ends `nonfinite`.
         i = np.fmax(x, 0.0).astype(np.intp)
@@ -98,7 +99,7 @@ class PointMassForces:
 
     def turbulence_at(self, up, rocket):
         grid = self.turb_grid
-        x = np.clip(up / (grid[1] - grid[0]), 0.0, grid.size - 1.000001)
+        x = clip(up / (grid[1] - grid[0]), 0.0, grid.size - 1.000001)
         i = np.fmax(x, 0.0).astype(np.intp)  # NaN height: see _lookup
         f = x - i
         flat = rocket * self._turb_k + i
@@ -124,7 +125,7 @@ class PointMassForces:
             r2 = np.where(i2 > 0, 1.0 / i2, 0.0)
             # area of chute 1 when chute 2 starts opening (0 if chute 1 was not open then)
             at2 = np.where(a["open1"] <= a["open2"], np.where(
-                i1 > 0, a["cds1"] * np.clip((a["open2"] - a["open1"]) * r1, 0.0, 1.0),
+                i1 > 0, a["cds1"] * clip((a["open2"] - a["open1"]) * r1, 0.0, 1.0),
                 a["cds1"]), 0.0)
         to = np.where(o2, a["cds2"], np.where(o1, a["cds1"], 0.0))
         frm = np.where(o2, np.where(i2 > 0, at2, to), np.where(o1 & (i1 > 0), 0.0, to))
@@ -136,7 +137,7 @@ class PointMassForces:
     def canopy_area(t, a):
         """Drag area of the canopy at time t within the step (see :meth:`canopy`). [m^2]"""
         frm = a["c_from"]
-        return frm + (a["c_to"] - frm) * np.clip((t - a["c_t0"]) * a["c_rate"], 0.0, 1.0)
+        return frm + (a["c_to"] - frm) * clip((t - a["c_t0"]) * a["c_rate"], 0.0, 1.0)
 
     def _air(self, t, y, rows: Rows, area):
         """What every model shares: the air-relative velocity, the motor, the drag.
@@ -220,7 +221,7 @@ class PointMassForces:
         tm = thrust / mass
         ax, ay, az = self._gravity_coriolis_rail(tm * ue - k * vae, tm * un - k * van,
                                                  tm * uu - k * vau, y, a, on_rail)
-        dy = np.stack([v[0], v[1], v[2], ax, ay, az])
+        dy = np.array([v[0], v[1], v[2], ax, ay, az])  # (np.stack's wrapper costs 5 us more)
         if not extras:
             return dy
         drag = k * vair * mass  # k already carries one |v_air|
@@ -324,7 +325,7 @@ class AttitudeForces(PointMassForces):
         if not every:
             dbe, dbn, dbu = (np.where(free, dbe, 0.0), np.where(free, dbn, 0.0),
                              np.where(free, dbu, 0.0))
-        dy = np.stack([v[0], v[1], v[2], ax, ay, az, dbe, dbn, dbu, dwe, dwn, dwu])
+        dy = np.array([v[0], v[1], v[2], ax, ay, az, dbe, dbn, dbu, dwe, dwn, dwu])
         if not extras:
             return dy
         drag = k * vair * mass
@@ -335,7 +336,7 @@ class AttitudeForces(PointMassForces):
             rate = np.where(free, np.maximum(np.sqrt(np.maximum(restoring, 0.0) / inertia),
                                              damping / inertia), 0.0)
             margin = (s1 / s0 - x_cg) / self.diameter
-        alpha = np.degrees(np.arccos(np.clip(cos_a, -1.0, 1.0)))
+        alpha = np.degrees(np.arccos(clip(cos_a, -1.0, 1.0)))
         return dy, dict(mach=mach, accel=accel, mass=mass, thrust=thrust, drag=drag,
                         q=0.5 * rho * vair * vair, k=k, vair=vair, rate=rate,
                         margin=margin, alpha=np.where(vair > 0, alpha, 0.0))

@@ -41,6 +41,7 @@ import math
 import numpy as np
 
 from dispersion import gravity, wind as wind_mod
+from dispersion.arrays import clip
 
 #: Heights [m] near the ground that are always cell boundaries: the steep power-law wind of the
 #: first metres is linear between the table's nodes, and the landing velocity depends on it.
@@ -103,7 +104,7 @@ class TerminalDescent:
 
     def _index(self, up, a):
         """Table column and fraction of heights ``up`` [m] (in the row's member's table)."""
-        x = np.clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
+        x = clip(up * self._inv_dh, 0.0, self._nh - 1.000001)
         i = np.fmax(x, 0.0).astype(np.intp)  # a NaN height stays NaN through f
         f = x - i
         if self.members:
