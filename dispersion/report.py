@@ -899,6 +899,12 @@ def _members_sentence(wm, s, blk):
         text += (f" The members explain {100 * fraction:.0f} % of the spread (variance): knowing the weather "
                  f"exactly would bring the rms spread from {_length(blk['total_rms_m'])} down to about "
                  f"{_length(blk['within_rms_m'])} (on average over the members).")
+    worst = blk.get("worst_member")
+    if worst and worst.get("outside_count"):
+        text += (f" Most landings outside the range: {_e(worst['label'])}, {worst['outside_count']:,} of "
+                 f"{worst['n']:,} (95 % upper bound {100 * worst['upper_95']:.2g} % for that member alone).")
+    elif worst:
+        text += " No member's landings left the range."
     return text
 
 
@@ -985,7 +991,9 @@ def _member_table(wm, scenarios):
         cells = []
         for s in scenarios:
             m = means[s].get(label)
-            cells.append(f"<td>{_num(m['mean_east_m'])} / {_num(m['mean_north_m'])}</td>" if m else "<td>-</td>")
+            out = (f" ({m['outside_count']:,} outside)" if m and m.get("outside_count") else "")
+            cells.append(f"<td>{_num(m['mean_east_m'])} / {_num(m['mean_north_m'])}{out}</td>" if m
+                         else "<td>-</td>")
         body.append(f"<tr><td class='l'>{_e(label)}{mark}</td><td>{_num(per[label])}</td>{''.join(cells)}</tr>")
     head = ("<tr><th class='l'>member</th><th>rockets</th>"
             + "".join(f"<th>mean landing, {_e(_LANDING_WORDS.get(s, s))}: E / N [m]</th>" for s in scenarios) + "</tr>")

@@ -757,10 +757,32 @@ def _member_landing(moments, order):
     }
 
 
-def _members_summary(block, rows, apogee, landings, scenarios):
+def _with_outside(blk, outside):
+    """A scenario's member block with each member's ok landings outside the range
+    (``outside_count``, ``outside_upper_95``: Clopper-Pearson over its ok landings) and the
+    ``worst_member``: the one whose upper bound is highest (None without a boundary)."""
+    if outside is None:
+        blk["worst_member"] = None
+        return blk
+    for m in blk["members"]:
+        k = int(outside.get(m["label"], 0))
+        m["outside_count"] = k
+        m["outside_upper_95"] = clopper_pearson_upper(k, m["n"]) if m["n"] else None
+    ranked = [m for m in blk["members"] if m.get("outside_upper_95") is not None]
+    worst = max(ranked, key=lambda m: (m["outside_upper_95"], m["outside_count"]), default=None)
+    blk["worst_member"] = (None if worst is None else
+                           {"label": worst["label"], "n": worst["n"],
+                            "outside_count": worst["outside_count"],
+                            "probability": worst["outside_count"] / worst["n"],
+                            "upper_95": worst["outside_upper_95"]})
+    return blk
+
+
+def _members_summary(block, rows, apogee, landings, scenarios, outside=None):
     """``summary["wind_members"]`` (keys in :func:`summarize`) from the manifest's
     ``wind.members`` record (may be missing: then the labels are those of the samples), the rows
-    per label, and the per-member moments of the apogee and of each flown scenario's landings."""
+    per label, the per-member moments of the apogee and of each flown scenario's landings, and
+    (with a range boundary) each scenario's ok landings outside it per member."""
     block = block if isinstance(block, dict) else {}
     recorded = [str(x) for x in block.get("labels") or []]
     seen = sorted(x for x in rows if x)
@@ -785,7 +807,9 @@ def _members_summary(block, rows, apogee, landings, scenarios):
         "envelope": block.get("envelope"),
         "rockets_per_member": {label: rows.get(label, 0) for label in order},
         "apogee_altitude_m": _member_apogee(apogee),
-        "landing": {s: _member_landing(landings[s], order) for s in scenarios},
+        "landing": {s: _with_outside(_member_landing(landings[s], order),
+                                     None if outside is None else outside[s])
+                    for s in scenarios},
         "method": "law of total variance with population (ddof 0) moments: total = within + "
                   "between; landing spreads are covariance traces (rms radii)",
         "notes": notes,
@@ -822,7 +846,13 @@ def summarize(run_dir):
           ellipse of the member means, ``between_semi_major_m``, ``between_semi_minor_m``,
           ``between_orientation_deg`` (principal axes of the between covariance);
           ``member_separation_m`` (largest distance between two member means); ``members``, a
-          list of {label, n, mean_east_m, mean_north_m} in the order of ``labels``;
+          list of {label, n, mean_east_m, mean_north_m} in the order of ``labels``, with a range
+          boundary also ``outside_count`` and ``outside_upper_95`` (that member's ok landings
+          outside, Clopper-Pearson 95 % upper bound); ``worst_member`` {label, n,
+          outside_count, probability, upper_95}, the member of the highest bound (None without
+          a boundary). Each bound holds for its member alone: the largest of M bounds is not
+          a 95 % bound on the worst member (no correction for choosing it), so it is a guide to
+          the hours or members to avoid, not a verdict;
         - ``method``, ``notes``.
 
         All moments are population (ddof 0) ones, so that total = within + between exactly
@@ -847,6 +877,7 @@ def summarize(run_dir):
     member_rows = {}
     member_apogee = _MemberMoments(1)
     member_landing = {s: _MemberMoments(2) for s in SCENARIOS}
+    member_outside = {s: {} for s in SCENARIOS}  # ok landings outside the range, per member
     status_counts = {}
     scenario_status = {s: {} for s in SCENARIOS}
     rows = 0
@@ -888,7 +919,12 @@ def summarize(run_dir):
                 if member is not None:
                     member_landing[s].add(names, codes[m], points)
                 if bnd is not None:
-                    outside[s] += int(np.count_nonzero(~range_boundary.contains(bpoly, e[m], n[m])))
+                    out = ~range_boundary.contains(bpoly, e[m], n[m])
+                    outside[s] += int(np.count_nonzero(out))
+                    if member is not None:
+                        per = np.bincount(codes[m], weights=out, minlength=len(names))
+                        for name, k in zip(names, per.tolist()):
+                            member_outside[s][name] = member_outside[s].get(name, 0) + int(k)
         for c in _EXTRA_OUTPUTS:
             v = b[c]
             extra[c].add(v[ok & np.isfinite(v)])
@@ -1049,8 +1085,9 @@ def summarize(run_dir):
     }
     if with_members:
         wind_block = manifest.get("wind") if isinstance(manifest.get("wind"), dict) else {}
-        summary["wind_members"] = _members_summary(wind_block.get("members"), member_rows,
-                                                   member_apogee, member_landing, scenarios)
+        summary["wind_members"] = _members_summary(
+            wind_block.get("members"), member_rows, member_apogee, member_landing, scenarios,
+            member_outside if bnd is not None else None)
     return _json_clean(summary)
 
 

@@ -328,3 +328,46 @@ def test_members_figure_degrades_to_what_is_recorded(member_run):
         assert fig is not None
         assert report._png(fig)[:8] == b"\x89PNG\r\n\x1a\n"
     assert report._members_figure(no_env, {}, summary) is None
+
+
+def test_each_member_counts_its_landings_outside_the_range(member_run, tmp_path):
+    """Per member: the ok landings outside the boundary, their Clopper-Pearson bound, and the
+    worst member; a tight boundary around the pad puts some of every scenario outside."""
+    from dispersion import boundary
+    _, run, labels = member_run
+    tight = tmp_path / "tight"
+    shutil.copytree(run, tight)
+    manifest = json.loads((tight / "manifest.json").read_text())
+    cfg = manifest["site"]["config"]
+    lat, lon = cfg["latitude_deg"], cfg["longitude_deg"]
+    d = 0.004  # about 450 m north-south, 350 m east-west
+    cfg["boundary_deg"] = [[lat + d, lon - d], [lat + d, lon + d], [lat - d, lon + d],
+                           [lat - d, lon - d]]
+    (tight / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    summary = stats.summarize(tight)
+    f = frame(tight)
+    member = f[stats.MEMBER_COLUMN].to_numpy().astype(str)
+    poly = boundary.polygon(stats.boundary_enu(cfg))
+    ok = (f["status"] == "ok").to_numpy()
+    worst_seen = 0
+    for s in summary["scenarios"]:
+        e, n = f[f"landing_{s}_east_m"].to_numpy(), f[f"landing_{s}_north_m"].to_numpy()
+        m = ok & (f[f"landing_{s}_status"] == "ok").to_numpy() & np.isfinite(e) & np.isfinite(n)
+        out = ~boundary.contains(poly, e[m], n[m])
+        blk = summary["wind_members"]["landing"][s]
+        by = {r["label"]: r for r in blk["members"]}
+        for lab in labels:
+            sel = member[m] == lab
+            r = by[lab]
+            assert r["outside_count"] == int(out[sel].sum()), (s, lab)
+            assert r["outside_upper_95"] == pytest.approx(
+                stats.clopper_pearson_upper(r["outside_count"], int(sel.sum())), rel=1e-12)
+        assert sum(r["outside_count"] for r in blk["members"]) == \
+            summary["landing"][s]["outside_range"]["count"]
+        worst = blk["worst_member"]
+        top = max(blk["members"], key=lambda r: (r["outside_upper_95"], r["outside_count"]))
+        assert worst["label"] == top["label"] and worst["upper_95"] == top["outside_upper_95"]
+        worst_seen = max(worst_seen, worst["outside_count"])
+    assert worst_seen > 0  # the tight boundary does leave landings outside
+    text = report.write_report(tight, stats.write_summary(tight), exports=False).read_text()
+    assert "Most landings outside the range:" in text and "for that member alone" in text
