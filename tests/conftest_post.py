@@ -1,6 +1,9 @@
 """Synthetic run directories for the post-processing tests (stats, export, report), and the
 readers of a run directory the runner tests share (``frame``, ``manifest``, ``parts``).
 
+Also the Ponte de Sor (EuRoC) site file the weather tests write (``site_file``) and the reader of
+a failed command's one error line (``err_line``).
+
 Not a pytest conftest: the test modules import ``make_run`` and the readers from here. A run is written exactly as
 the runner writes one (SPEC 3.4): ``samples/part-NNNNN.parquet`` chunks, plus temporary files
 starting with ``.`` and ``_`` that readers must ignore, and ``manifest.json``.
@@ -235,3 +238,41 @@ def manifest(run_dir):
 
 def parts(run_dir):
     return sorted((Path(run_dir) / "samples").glob("part-*.parquet"))
+
+
+# ---------------------------------------------------------------------------------------------
+# the weather tests' site, and a failed command's error line
+
+PONTE_DE_SOR = (39.3897, -8.288964, 160.0)  # EuRoC's pad: latitude, longitude [deg], elevation [m]
+CALM = 'model = "constant"\nspeed_mps = 0.0\nfrom_deg = 0.0'
+
+
+def site_file(tmp_path, wind_lines=CALM, lat=PONTE_DE_SOR[0], lon=PONTE_DE_SOR[1],
+              elevation=PONTE_DE_SOR[2], name="site.toml", extra=""):
+    """A site file at Ponte de Sor (rail 12 m at 84 deg, heading 133 deg) with the ``[wind]``
+    table's lines ``wind_lines`` and ``extra`` text before it."""
+    path = tmp_path / name
+    path.write_text(f"""[site]
+name = "Ponte de Sor"
+latitude_deg = {lat}
+longitude_deg = {lon}
+elevation_m = {elevation}
+
+[launch]
+rail_length_m = 12.0
+elevation_deg = 84
+azimuth_deg = 133
+{extra}
+[wind]
+{wind_lines}
+""")
+    return path
+
+
+def err_line(capsys):
+    """The one ``dispersion: error:`` line a failed command printed (no traceback)."""
+    _, err = capsys.readouterr()
+    assert "Traceback" not in err
+    lines = [x for x in err.splitlines() if x.startswith("dispersion: error:")]
+    assert len(lines) == 1, err
+    return lines[0]

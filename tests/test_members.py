@@ -19,6 +19,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+from conftest_post import err_line, site_file
 from dispersion import cli, config, flight, members, runner
 from dispersion.errors import ConfigError
 
@@ -29,35 +30,6 @@ EUROC23 = WEATHER / "euroc_2023_all_windows.nc"
 ROCKET = ROOT / "configs" / "calisto.toml"
 WINDOW = "2023-10-13T08:00Z/2023-10-13T11:00Z"  # four hourly steps
 
-SITE = """[site]
-name = "Ponte de Sor"
-latitude_deg = 39.3897
-longitude_deg = -8.288964
-elevation_m = 160.0
-
-[launch]
-rail_length_m = 12.0
-elevation_deg = 84
-azimuth_deg = 133
-
-[wind]
-{wind}
-"""
-CALM = 'model = "constant"\nspeed_mps = 0.0\nfrom_deg = 0.0'
-
-
-def site_file(tmp_path, wind=CALM, name="site.toml"):
-    path = tmp_path / name
-    path.write_text(SITE.format(wind=wind))
-    return path
-
-
-def err_line(capsys):
-    _, err = capsys.readouterr()
-    assert "Traceback" not in err
-    lines = [x for x in err.splitlines() if x.startswith("dispersion: error:")]
-    assert len(lines) == 1, err
-    return lines[0]
 
 
 def run_cli(tmp_path, *extra, site=None, run_id="r"):

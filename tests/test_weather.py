@@ -16,6 +16,7 @@ import netCDF4
 import numpy as np
 import pytest
 
+from conftest_post import CALM, PONTE_DE_SOR, err_line, site_file
 from dispersion import atmosphere, cli, config, runner, weather, windinfo
 from dispersion.errors import ConfigError
 
@@ -25,7 +26,6 @@ BELLA = DATA / "bella_lui_weather_data_ERA5.nc"
 EUROC23 = DATA / "euroc_2023_all_windows.nc"
 EUROC25 = DATA / "hedy_euroc_2025_weather_data.nc"
 ROCKET = ROOT / "configs" / "calisto.toml"
-PONTE_DE_SOR = (39.3897, -8.288964, 160.0)
 
 
 def raw(path, name, *index):
@@ -38,37 +38,6 @@ def raw(path, name, *index):
             assert var.dtype == np.int16  # the older layout's packed shorts
             values = values * float(var.scale_factor) + float(var.add_offset)
         return values
-
-
-def site_file(tmp_path, wind_lines, lat=PONTE_DE_SOR[0], lon=PONTE_DE_SOR[1],
-              elevation=PONTE_DE_SOR[2], name="site.toml", extra=""):
-    path = tmp_path / name
-    path.write_text(f"""[site]
-name = "Ponte de Sor"
-latitude_deg = {lat}
-longitude_deg = {lon}
-elevation_m = {elevation}
-
-[launch]
-rail_length_m = 12.0
-elevation_deg = 84
-azimuth_deg = 133
-{extra}
-[wind]
-{wind_lines}
-""")
-    return path
-
-
-CALM = 'model = "constant"\nspeed_mps = 0.0\nfrom_deg = 0.0'
-
-
-def err_line(capsys):
-    out, err = capsys.readouterr()
-    assert "Traceback" not in err
-    lines = [x for x in err.splitlines() if x.startswith("dispersion: error:")]
-    assert len(lines) == 1, err
-    return lines[0]
 
 
 # ---------------------------------------------------------------------------------------------
