@@ -351,6 +351,10 @@ class _Table:
         value = self.str(key, required=required)
         if value is None:
             return None
+        return self._existing(key, value)
+
+    def _existing(self, key, value: str) -> Path:
+        """``value`` resolved against this TOML file's directory; fails unless it is a file."""
         resolved = (self.path.parent / value).resolve()
         if not resolved.is_file():
             self._fail(key, f"names {value!r}, but {resolved} is not a file")
@@ -399,13 +403,7 @@ def _wind_members(wt: _Table, model: str):
             wt._fail("files", 'is only used with model = "members"')
         if not isinstance(raw, list) or len(raw) < 2 or not all(isinstance(x, str) for x in raw):
             wt._fail("files", f"must be a list of at least two file names, got {_show(raw)}")
-        files = []
-        for name in raw:
-            path = (wt.path.parent / name).resolve()
-            if not path.is_file():
-                wt._fail("files", f"names {name!r}, but {path} is not a file")
-            files.append(path)
-        files = tuple(files)
+        files = tuple(wt._existing("files", name) for name in raw)
     return members, window, files
 
 
