@@ -19,6 +19,8 @@ import pytest
 
 from conftest_post import frame, make_run
 from dispersion import cli, report, stats
+from dispersion.report import figures
+from dispersion.report.text import length
 
 SPLIT = ("between", "within", "total")
 
@@ -291,7 +293,7 @@ def test_report_has_the_weather_members_section(member_run):
     assert "fig-wind_members" in text and (run / "figures" / "wind_members.png").is_file()
     assert "Across the 4 time steps (every 3 h) of the window 2023-10-13T08:00:00Z to 2023-10-13T17:00:00Z:" in text
     main = wm["landing"]["main"]
-    assert (f"within one time step, the other uncertainties spread it {report._length(main['within_rms_m'])} "
+    assert (f"within one time step, the other uncertainties spread it {length(main['within_rms_m'])} "
             "rms") in text
     assert f"The members explain {100 * main['between_fraction']:.0f} % of the spread" in text
     assert f"<td class='l'>{labels[1]} (nominal)</td>" in text
@@ -309,10 +311,10 @@ def test_member_maps_differ_from_plain_maps_only_by_the_member_marks(member_run)
     summary = stats.summarize(run)
     blk = summary["landing"]["main"]
     pts = stats.sample_points(run, "landing_main_east_m", "landing_main_north_m", 500, n_valid=blk["n"])
-    with_marks = report._png(report._map_figure("main", blk, pts, None, summary["wind_members"]["landing"]["main"]))
-    without = report._png(report._map_figure("main", blk, pts, None))
+    with_marks = figures.png_bytes(figures.map_figure("main", blk, pts, None, summary["wind_members"]["landing"]["main"]))
+    without = figures.png_bytes(figures.map_figure("main", blk, pts, None))
     assert with_marks != without
-    assert report._png(report._map_figure("main", blk, pts, None, None)) == without
+    assert figures.png_bytes(figures.map_figure("main", blk, pts, None, None)) == without
 
 
 def test_members_figure_degrades_to_what_is_recorded(member_run):
@@ -324,10 +326,10 @@ def test_members_figure_degrades_to_what_is_recorded(member_run):
     wm = summary["wind_members"]
     no_env = {k: v for k, v in wm.items() if k != "envelope"}
     for w, b in ((wm, {}), (no_env, {"profiles": block["profiles"]}), (wm, block)):
-        fig = report._members_figure(w, b, summary)
+        fig = figures.members_figure(w, b, summary)
         assert fig is not None
-        assert report._png(fig)[:8] == b"\x89PNG\r\n\x1a\n"
-    assert report._members_figure(no_env, {}, summary) is None
+        assert figures.png_bytes(fig)[:8] == b"\x89PNG\r\n\x1a\n"
+    assert figures.members_figure(no_env, {}, summary) is None
 
 
 def test_each_member_counts_its_landings_outside_the_range(member_run, tmp_path):

@@ -141,7 +141,7 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
                   "--disable-dev-shm-usage", "--hide-scrollbars"]
 SHOT_W, SHOT_H = 1000, 1400
-GO_BG, GO_INK = (0xE6, 0xF4, 0xEA), (0x0B, 0x5D, 0x1E)  # report._CSS .go background and text
+GO_BG, GO_INK = (0xE6, 0xF4, 0xEA), (0x0B, 0x5D, 0x1E)  # report.page._CSS .go background and text
 
 
 def _tool(*names):

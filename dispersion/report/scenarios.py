@@ -1,0 +1,159 @@
+"""The verdict, the landing scenarios' sections and the sensitivity ranking of the report."""
+
+from dispersion import export, stats
+from dispersion.flight import SCENARIOS
+from dispersion.report.text import NOT_RECORDED, escape, img, num
+
+__all__ = ["verdict_html", "scenario_html", "ellipse_table", "sensitivity_html"]
+
+
+def verdict_html(summary, max_outside):
+    """The verdict box: GO, NO-GO or NO VERDICT (no boundary), with the criterion and the reasons."""
+    code, lines = stats.verdict(summary, max_outside)
+    crit = (f"Criterion: in every scenario, the one-sided 95 % upper confidence bound on the probability "
+            f"of landing outside the range boundary must not exceed {max_outside:.1e}.")
+    detail = "<br>".join(escape(x) for x in lines if not x.startswith("GO:"))
+    if code == 0:
+        return f'<div class="verdict go">GO: landing outside the range boundary is demonstrated unlikely<small>{escape(crit)}<br>{detail}</small></div>'
+    if code == 2:
+        return ('<div class="verdict noboundary">NO VERDICT: no range boundary given<small>The site file has no '
+                "<code>[range] boundary_deg</code>: the probability of landing outside the range was not computed. "
+                "Judge the maps and distances below against the range by hand.</small></div>")
+    return f'<div class="verdict nogo">NO-GO: landing outside the range boundary is not shown unlikely enough<small>{escape(crit)}<br>{detail}</small></div>'
+
+
+def ellipse_table(blk, with_latlon=True):
+    """The containment and 3-sigma ellipses of a landing (or apogee, deployment) block as a table."""
+    head = ("<tr><th>ellipse</th><th>fraction inside</th><th>semi-major [m]</th><th>semi-minor [m]</th>"
+            "<th>major axis azimuth [deg]</th><th>centre E [m]</th><th>centre N [m]</th>"
+            + ("<th>centre lat [deg]</th><th>centre lon [deg]</th>" if with_latlon else "") + "</tr>")
+    rows = []
+    entries = [(f"{int(round(e['p'] * 100))} %", e) for e in blk["ellipses"]]
+    if blk.get("three_sigma"):
+        entries.append(("3-sigma", blk["three_sigma"]))
+    for label, e in entries:
+        ll = (f"<td>{num(e.get('center_lat_deg'), '{:.6f}')}</td><td>{num(e.get('center_lon_deg'), '{:.6f}')}</td>"
+              if with_latlon else "")
+        rows.append(
+            f"<tr><td class='l'>{label}</td><td>{100 * e['containment']:.2f} %</td>"
+            f"<td>{num(e['semi_major_m'])}</td><td>{num(e['semi_minor_m'])}</td><td>{e['orientation_deg']:.1f}</td>"
+            f"<td>{num(e['center_east_m'])}</td><td>{num(e['center_north_m'])}</td>{ll}</tr>"
+        )
+    return f"<table>{head}{''.join(rows)}</table>"
+
+
+def scenario_html(s, blk, figs, max_outside, has_boundary=True):
+    """One scenario's section: its map, distances, outside-range count, boundary margin and ellipses."""
+    label = export.SCENARIO_LABELS.get(s, s)
+    out = [f'<section class="scenario"><h3 class="scenario-head">Landing: {escape(label)}</h3>']
+    if not blk.get("n"):
+        out.append(f"<p class='warn'>No ok rocket has a landing in this scenario ({escape(blk.get('note'))}).</p></section>")
+        return "".join(out)
+    failed = {k: v for k, v in (blk.get("status_counts") or {}).items() if k != "ok"}
+    if failed:
+        why = ", ".join(f"{v} {escape(k)}" for k, v in failed.items())
+        out.append(f"<p class='warn'>{sum(failed.values())} rockets have no landing in this "
+                   f"scenario ({why}); the statistics below are over the {blk['n']} that have "
+                   "one, and the go / no-go check counts the others as outside.</p>")
+    png = figs.get(f"landing_{s}")
+    if png is not None:
+        out.append(
+            f"<figure>{img(f'landing_{s}', png, f'map of {label} landings')}<figcaption>Left: the whole range; right: close-up. "
+            "Points are simulated landings (every k-th rocket when there are many); coloured lines are the containment "
+            "ellipses, black the 3-sigma ellipse, X the mean landing point, triangle the pad. Axes in metres east and "
+            "north of the pad, equal scale.</figcaption></figure>"
+        )
+    d = blk["distance_from_pad_m"]
+    o = blk.get("outside_range")
+    spd = blk.get("landing_speed_mps") or {}
+    tm = blk.get("landing_time_s") or {}
+    out.append('<div class="grid"><div>')
+    out.append(
+        "<table><tr><th class='l'>distance from pad</th><th>p50</th><th>p95</th><th>p99</th><th>max</th></tr>"
+        f"<tr><td class='l'>[m]</td><td>{num(d['p50'])}</td><td>{num(d['p95'])}</td><td>{num(d['p99'])}</td>"
+        f"<td>{num(d['max'])}</td></tr></table>"
+    )
+    out.append("</div><div>")
+    if o and o.get("upper_anytime") is not None:  # run --until-decided: the valid bound
+        flag = " class='warn'" if o["upper_anytime"] > max_outside else ""
+        out.append(
+            "<table><tr><th class='l'>outside range</th><th>count</th><th>of</th><th>probability</th>"
+            "<th>anytime-valid upper bound</th><th>fixed-N 95 % bound (not valid after stopping)</th></tr>"
+            f"<tr><td class='l'>landings</td><td>{o['count']:,}</td><td>{o['n']:,}</td><td>{o['probability']:.2e}</td>"
+            f"<td{flag}>{o['upper_anytime']:.2e}</td><td>{o['upper_95']:.2e}</td></tr></table>"
+        )
+    elif o:
+        flag = " class='warn'" if o["upper_95"] > max_outside else ""
+        out.append(
+            "<table><tr><th class='l'>outside range</th><th>count</th><th>of</th><th>probability</th><th>95 % upper bound</th></tr>"
+            f"<tr><td class='l'>landings</td><td>{o['count']:,}</td><td>{o['n']:,}</td><td>{o['probability']:.2e}</td>"
+            f"<td{flag}>{o['upper_95']:.2e}</td></tr></table>"
+        )
+    else:
+        out.append("<p>Outside-range probability: not computed (no range boundary).</p>")
+    out.append("</div><div>")
+    out.append(
+        "<table><tr><th class='l'>at landing</th><th>mean</th><th>max</th></tr>"
+        f"<tr><td class='l'>speed [m/s]</td><td>{num(spd.get('mean'), '{:.1f}')}</td><td>{num(spd.get('max'), '{:.1f}')}</td></tr>"
+        f"<tr><td class='l'>time of flight [s]</td><td>{num(tm.get('mean'), '{:.0f}')}</td><td>{num(tm.get('max'), '{:.0f}')}</td></tr></table>"
+    )
+    out.append("</div></div>")
+    out.append(_margin_html(blk, has_boundary))
+    out.append(ellipse_table(blk))
+    out.append("</section>")
+    return "".join(out)
+
+
+def _margin_html(blk, has_boundary):
+    """The smallest distance from the 99 % and 3-sigma ellipses to the range boundary."""
+    if not has_boundary:
+        return ""
+    m = blk.get("boundary_margin_m")
+    if not isinstance(m, dict):
+        return f"<p>Distance from the ellipses to the range boundary: {NOT_RECORDED}.</p>"
+    cells = []
+    for key in ("ellipse_99", "three_sigma"):
+        v = m.get(key)
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            cells.append("<td>n/a</td>")
+        elif v < 0:
+            cells.append(f"<td class='cross'>{v:,.0f} CROSSES THE BOUNDARY</td>")
+        else:
+            cells.append(f"<td>{v:,.0f}</td>")
+    return ("<table><tr><th class='l'>smallest distance to the range boundary [m]</th><th>99 % ellipse</th>"
+            f"<th>3-sigma ellipse</th></tr><tr><td class='l'>positive: wholly inside, by this much at the closest; negative: it crosses, reaching this far outside</td>{''.join(cells)}</tr></table>")
+
+
+def sensitivity_html(summary):
+    """The Spearman rank correlations of the perturbed inputs with each output, ranked by |rho|."""
+    sens = summary.get("sensitivity") or {}
+    rho = sens.get("rho") or {}
+    if not sens.get("inputs"):
+        return "<p>No perturbed inputs: nothing to rank.</p>"
+    names = {"apogee_altitude_m": "apogee altitude"}
+    for s in SCENARIOS:
+        names[f"landing_{s}_distance_m"] = f"landing distance, {export.SCENARIO_LABELS[s]}"
+    order = [f"landing_{s}_distance_m" for s in SCENARIOS] + ["apogee_altitude_m"]
+    tables = []
+    for t in order:
+        if t not in rho:
+            continue
+        items = sorted(rho[t].items(), key=lambda kv: -abs(kv[1]) if kv[1] is not None else 1.0)
+        rows = []
+        for rank, (inp, r) in enumerate(items, 1):
+            if r is None:
+                cell, bar = "constant", ""
+            else:
+                cell = f"{r:+.2f}"
+                bar = f'<span class="bar {"pos" if r >= 0 else "neg"}" style="width:{abs(r) * 60:.0f}px"></span>'
+            rows.append(f"<tr><td>{rank}</td><td class='l'>{escape(inp)}</td><td>{cell}</td><td class='l'>{bar}</td></tr>")
+        tables.append(
+            f"<div><table><tr><th colspan='4' class='l'>{escape(names.get(t, t))}</th></tr>"
+            "<tr><th>#</th><th class='l'>input</th><th>rho</th><th class='l'></th></tr>" + "".join(rows) + "</table></div>"
+        )
+    return (
+        "<p>Spearman rank correlation of each perturbed input with the output, over ok rockets, inputs ranked by |rho|. "
+        "+1: the output always grows with the input; 0: no monotone relation; 'constant': the input did not vary. "
+        "A rank correlation shows which uncertainties matter most; it is not a causal decomposition.</p>"
+        f'<div class="grid">{"".join(tables)}</div>'
+    )

@@ -1,0 +1,186 @@
+"""The report's "Weather members" section (runs flying ``--wind-members``) and its run-facts line."""
+
+from datetime import datetime
+
+import numpy as np
+
+from dispersion import export
+from dispersion import members as members_mod
+from dispersion.report.text import NOT_RECORDED, escape, file_name, img, length, num
+
+__all__ = ["members_html", "members_fact", "MEMBER_ROWS"]
+
+
+_LANDING_WORDS = {"main": "main-parachute", "drogue": "drogue-only", "ballistic": "ballistic"}
+MEMBER_ROWS = 60  # rows of the per-member table at most; summary.json has them all
+
+
+def _time_steps(labels):
+    """The times of labels that are ISO times (an ensemble member's `` #k`` suffix dropped):
+    ``step_h`` (the smallest step [h], None for one time), ``times`` (distinct times), ``spans``
+    (runs of steps ``step_h`` apart), ``first`` and ``last`` (as labelled); None when the labels
+    are not times."""
+    stamps = {}
+    for label in labels:
+        text = str(label).split(" #")[0]
+        try:
+            stamps[datetime.fromisoformat(text.replace("Z", "+00:00")).timestamp()] = text
+        except ValueError:
+            return None
+    if not stamps:
+        return None
+    t = np.array(sorted(stamps))
+    steps = np.diff(t) / 3600.0
+    step = float(steps.min()) if steps.size else None
+    spans = 1 + int(np.count_nonzero(steps > step * (1 + 1e-9))) if steps.size else 1
+    return {"step_h": step, "times": int(t.size), "spans": spans, "first": stamps[t[0]], "last": stamps[t[-1]]}
+
+
+def _members_words(wm):
+    """(what the members span, what one of them is) in words, e.g. ("the 44 hourly time steps
+    of the window 2023-10-13T00:00:00Z to 2023-10-14T19:00:00Z", "one time step")."""
+    count = wm.get("count") or len(wm.get("labels") or [])
+    kind = wm.get("kind")
+    window = wm.get("window")
+    if kind == "time":
+        t = _time_steps(wm.get("labels") or []) or {}
+        step = t.get("step_h")
+        hourly = step is not None and abs(step - 1) < 1e-9
+        every = ("" if step is None or hourly else f" (every {step:g} h)" if step >= 1
+                 else f" (every {60 * step:.0f} min)")
+        steps = f"{'hourly ' if hourly else ''}time steps{every}"
+        if window:
+            span = f" of the window {escape(window[0])} to {escape(window[1])}"
+        elif t:
+            span = f" of the weather file, {escape(t['first'])} to {escape(t['last'])}"
+        else:
+            span = " of the weather file"
+        if t.get("spans", 1) > 1:
+            span += f" (in {t['spans']} separate spans)"
+        times = t.get("times")
+        if times and times < count:  # several ensemble members at each time
+            return (f"the {count} members ({times} {steps} x {count // times} ensemble members){span}",
+                    "one member (one time step, one ensemble member)")
+        return f"the {count} {steps}{span}", "one time step"
+    if kind == "number":
+        at = f" at {escape(window[0])}" if window else ""
+        return f"the {count} ensemble members{at}", "one ensemble member"
+    return f"the {count} {members_mod.member_kind_words(kind, count)}", f"one {members_mod.member_kind_words(kind, 1)}"
+
+
+def _members_sentence(wm, s, blk):
+    """What a range safety officer can act on, for one scenario: how far the weather moves the
+    mean landing point, how much the other uncertainties spread it at one member's weather, and
+    how much of the spread knowing the weather would remove. Follows "Across <the members>:"."""
+    _, one = _members_words(wm)
+    text = (f"the weather moves the mean {_LANDING_WORDS.get(s, escape(s))} landing point over up to "
+            f"{length(blk['member_separation_m'])} (the largest distance between two members' mean landing "
+            f"points; 1-sigma ellipse of the member means: semi-axes {length(blk['between_semi_major_m'])} x "
+            f"{length(blk['between_semi_minor_m'])}, major axis at {blk['between_orientation_deg']:.0f} deg from "
+            f"north); within {one}, the other uncertainties spread it {length(blk['within_rms_m'])} rms.")
+    fraction = blk.get("between_fraction")
+    if fraction is not None:
+        text += (f" The members explain {100 * fraction:.0f} % of the spread (variance): knowing the weather "
+                 f"exactly would bring the rms spread from {length(blk['total_rms_m'])} down to about "
+                 f"{length(blk['within_rms_m'])} (on average over the members).")
+    worst = blk.get("worst_member")
+    if worst and worst.get("outside_count"):
+        text += (f" Most landings outside the range: {escape(worst['label'])}, {worst['outside_count']:,} of "
+                 f"{worst['n']:,} (95 % upper bound {100 * worst['upper_95']:.2g} % for that member alone).")
+    elif worst:
+        text += " No member's landings left the range."
+    return text
+
+
+def members_fact(wm, block):
+    """The run facts' line for a member run."""
+    across, _ = _members_words(wm)
+    per = list((wm.get("rockets_per_member") or {}).values())
+    each = ("" if not per else f", {min(per):,} rockets each" if min(per) == max(per)
+            else f", {min(per):,} to {max(per):,} rockets each")
+    files = ", ".join(escape(file_name(x)) for x in block.get("sources") or [])
+    return (f"{across[0].upper()}{across[1:]}{each}" + (f" (<span class='mono'>{files}</span>)" if files else "")
+            + "; see Weather members")
+
+
+def _split_cells(blk, what):
+    """Between, within, total and share cells of one row of the members' table."""
+    if not blk.get("n"):
+        return "<td colspan='4'>no ok rocket</td>"
+    share = blk.get("between_fraction")
+    return (f"<td>{num(blk.get(f'between_{what}_m'))}</td><td>{num(blk.get(f'within_{what}_m'))}</td>"
+            f"<td>{num(blk.get(f'total_{what}_m'))}</td><td>{'n/a' if share is None else f'{100 * share:.0f} %'}</td>")
+
+
+def members_html(summary, block, figs):
+    """The "Weather members" section: the members' wind, the split of each spread into the part
+    between the members and the part within them, and each member's mean landing points."""
+    wm = summary["wind_members"]
+    scenarios = [s for s in summary.get("scenarios") or [] if ((wm.get("landing") or {}).get(s) or {}).get("n")]
+    out = ['<h2 class="scenario">Weather members</h2>']
+    out.append("<p>Every rocket of this run flew the whole wind and air profile of one weather member, each member "
+               "flown about equally often, and drew its other uncertainties (listed under Inputs) as in any run. "
+               "So the landing zones above include the weather's variation over the members.</p>")
+    if scenarios:
+        across, _ = _members_words(wm)
+        out.append(f"<div class='lead'>Across {across}:<ul>"
+                   + "".join(f"<li><b>{escape(export.SCENARIO_LABELS.get(s, s))}</b>: "
+                             f"{_members_sentence(wm, s, wm['landing'][s])}</li>" for s in scenarios)
+                   + "</ul></div>")
+    if "wind_members" in figs:
+        out.append(f"<figure>{img('wind_members', figs['wind_members'], 'weather members wind profiles')}<figcaption>"
+                   "Left: wind speed of each member against height above the pad, with the range of the members "
+                   "shaded; right: the direction the members' mean wind blows from, shaded by the circular standard "
+                   "deviation of their directions, and each member's direction (dots, where it blows over 1 m/s). Red: "
+                   "the member the nominal flight flew.</figcaption></figure>")
+    else:
+        out.append(f"<p>The members' wind profiles: {NOT_RECORDED}.</p>")
+    rows = []
+    ap = wm.get("apogee_altitude_m") or {}
+    rows.append(f"<tr><td class='l'>apogee altitude: std</td><td>{num(ap.get('n'))}</td>{_split_cells(ap, 'std')}"
+                "<td>-</td><td>-</td></tr>")
+    for s in summary.get("scenarios") or []:
+        blk = (wm.get("landing") or {}).get(s) or {}
+        ellipse = (f"{num(blk.get('between_semi_major_m'))} x {num(blk.get('between_semi_minor_m'))} "
+                   f"@ {num(blk.get('between_orientation_deg'))} deg" if blk.get("n") else "-")
+        rows.append(f"<tr><td class='l'>landing, {escape(_LANDING_WORDS.get(s, s))}: rms radius</td>"
+                    f"<td>{num(blk.get('n'))}</td>{_split_cells(blk, 'rms')}<td class='nw'>{ellipse}</td>"
+                    f"<td>{num(blk.get('member_separation_m'))}</td></tr>")
+    out.append("<table><tr><th class='l'>output</th><th>rockets</th><th>between the members [m]</th>"
+               "<th>within a member [m]</th><th>total [m]</th><th>share of the variance explained by the members</th>"
+               "<th>1-sigma ellipse of the member means, semi-axes [m] @ azimuth</th>"
+               "<th>largest distance between two member means [m]</th></tr>" + "".join(rows) + "</table>")
+    out.append("<p>The spread of each output splits exactly into the part <i>between</i> the members (how far apart "
+               "the members' mean outcomes lie, each member weighted by its rockets) and the part <i>within</i> them "
+               "(the spread the other uncertainties give at one member's weather, pooled over the members): total "
+               "variance = within + between (the law of total variance, with population moments). For the landings "
+               "the variances are summed over east and north, so the values are rms radii about the mean landing "
+               "point. Spreads add in squares: between<sup>2</sup> + within<sup>2</sup> = total<sup>2</sup>. On the "
+               "landing maps the purple diamonds are the members' mean landing points and the purple ellipse "
+               "their 1-sigma ellipse.</p>")
+    out.append(_member_table(wm, scenarios))
+    for note in wm.get("notes") or []:
+        out.append(f"<p class='small'>Note: {escape(note)}</p>")
+    return "".join(out)
+
+
+def _member_table(wm, scenarios):
+    """Each member's rockets and mean landing point per scenario (the first :data:`MEMBER_ROWS`)."""
+    per = wm.get("rockets_per_member") or {}
+    means = {s: {m.get("label"): m for m in (wm["landing"][s].get("members") or [])} for s in scenarios}
+    labels = list(per)
+    body = []
+    for label in labels[:MEMBER_ROWS]:
+        mark = " (nominal)" if label == wm.get("nominal") else ""
+        cells = []
+        for s in scenarios:
+            m = means[s].get(label)
+            out = (f" ({m['outside_count']:,} outside)" if m and m.get("outside_count") else "")
+            cells.append(f"<td>{num(m['mean_east_m'])} / {num(m['mean_north_m'])}{out}</td>" if m
+                         else "<td>-</td>")
+        body.append(f"<tr><td class='l'>{escape(label)}{mark}</td><td>{num(per[label])}</td>{''.join(cells)}</tr>")
+    head = ("<tr><th class='l'>member</th><th>rockets</th>"
+            + "".join(f"<th>mean landing, {escape(_LANDING_WORDS.get(s, s))}: E / N [m]</th>" for s in scenarios) + "</tr>")
+    more = (f"<p class='small'>The first {MEMBER_ROWS} of {len(labels)} members; summary.json "
+            "(<span class='mono'>wind_members</span>) has them all.</p>" if len(labels) > MEMBER_ROWS else "")
+    return f"<table>{head}{''.join(body)}</table>{more}"
