@@ -26,8 +26,8 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import bisect
+import dataclasses
 import json
 import math
 import resource

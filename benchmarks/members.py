@@ -33,7 +33,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,7 +65,7 @@ t0 = time.perf_counter()
 run_dir = runner.run(args["rocket"], args["site"], n=args["n"], seed=args["seed"],
                      jobs=args["jobs"], out_dir=args["out"], run_id=args["run_id"],
                      wind_file=args["wind"], wind_time=args.get("wind_time"),
-                     wind_members=args.get("wind_members"), report=False, progress=False)
+                     wind_members=args.get("wind_members"), progress=False)
 wall = time.perf_counter() - t0
 from joblib.externals.loky import get_reusable_executor
 get_reusable_executor().shutdown(wait=True)  # the workers exit and are reaped: their CPU counts

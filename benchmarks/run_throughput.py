@@ -39,7 +39,8 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from dispersion import flight, runner, stats
+from dispersion import flight, rundir, runner, stats
+from dispersion import report as report_mod
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {
@@ -61,15 +62,17 @@ def timed(fn, *args, **kwargs):
 
 
 def whole_run(rocket, site, n, chunk, jobs, out, run_id, report):
-    run_dir, wall = timed(runner.run, rocket, site, n=n, seed=SEED, jobs=jobs, chunk_size=chunk,
-                          out_dir=out, run_id=run_id, report=report, progress=False)
-    return run_dir, wall
+    """`dispersion run` as the CLI does it: the run, then (``report``) the report."""
+    t0 = time.perf_counter()
+    run_dir = runner.run(rocket, site, n=n, seed=SEED, jobs=jobs, chunk_size=chunk, out_dir=out,
+                         run_id=run_id, progress=False)
+    if report:
+        report_mod.write_report(run_dir)
+    return run_dir, time.perf_counter() - t0
 
 
 def pieces(rocket, site, n, chunk, out):
     """The per-chunk work of runner.run_chunk, timed piece by piece; then summary and report."""
-    from dispersion import report as report_mod
-
     t = {"load inputs": 0.0, "sampling": 0.0, "flight": 0.0, "parquet": 0.0}
     inputs, t["load inputs"] = timed(runner.load_inputs, rocket, site)
     run_dir = Path(out) / "pieces"
@@ -92,7 +95,7 @@ def pieces(rocket, site, n, chunk, out):
         steps += result.steps
         t0 = time.perf_counter()
         table = runner.chunk_table(inputs, "pieces", k * chunk, params, result)
-        final = samples / runner.PART.format(k)
+        final = samples / rundir.PART.format(k)
         tmp = samples / f".{final.name}.tmp"
         pq.write_table(table, tmp, compression="zstd")
         os.replace(tmp, final)

@@ -101,13 +101,13 @@ def child(n, jobs, rocket, site, out):
     from dispersion import runner
 
     runner.run(rocket, site, n=10, seed=SEED, jobs=1, out_dir=out, run_id="warm-up",
-               report=False, progress=False)  # first imports and first flight, not timed
+               progress=False)  # first imports and first flight, not timed
     parent_before = _status_kb(os.getpid())
     peaks = WorkerPeaks()
     peaks.start()
     t0 = time.perf_counter()
     run_dir = runner.run(rocket, site, n=n, seed=SEED, jobs=jobs, out_dir=out, run_id=f"n{n}",
-                         report=False, progress=False)
+                         progress=False)
     wall = time.perf_counter() - t0
     get_reusable_executor().shutdown(wait=True)
     peaks.stop()

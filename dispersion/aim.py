@@ -40,13 +40,23 @@ uniform 1 m/s wind, to first order).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from dispersion import flight, wind as wind_mod
+from dispersion import boundary, flight, rundir, runner, stats
+from dispersion import report as report_mod
+from dispersion import wind as wind_mod
 from dispersion.errors import ConfigError
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
 
 #: Layer edges below 1000 m [m AGL]; above, 500 m layers to 3000 m and 1000 m layers beyond.
 LOW_EDGES_M = (0.0, 100.0, 300.0, 600.0, 1000.0)
@@ -328,8 +338,6 @@ def check_max_tilt(value: float) -> float:
 
 def boundary_centre(site) -> np.ndarray:
     """Centroid of the site's range boundary on the pad's plane (east, north) [m]."""
-    from dispersion import boundary
-
     if site.boundary_deg is None:
         raise ConfigError(f"{site.path}: --target centre: the site has no [range] "
                           f"`boundary_deg`")
@@ -429,8 +437,8 @@ def format_aim(result: dict, rocket_name: str, site_name: str) -> str:
     s = result["scenario"]
     site = result["site_setting"]
     lines = [f"{rocket_name} at {site_name}: wind weighting for the {s} impact",
-             f"unit wind effect (UWE): impact displacement per m/s of wind in each layer "
-             f"(negative: lands upwind),",
+             "unit wind effect (UWE): impact displacement per m/s of wind in each layer "
+             "(negative: lands upwind),",
              f"flown in still air at the site's rail setting (elevation "
              f"{site['elevation_deg']:g} deg, azimuth {site['azimuth_deg']:g} deg; apogee "
              f"{result['apogee_still_air_m']:.0f} m AGL)",
@@ -500,15 +508,11 @@ _BARE_KEY = __import__("re").compile(r"^[A-Za-z0-9_-]+$")
 
 
 def _toml_key(key: str) -> str:
-    import json
-
     return key if _BARE_KEY.fullmatch(key) else json.dumps(key)
 
 
 def _toml_value(value) -> str:
     """A TOML value for what ``tomllib`` reads from a site file (no dates in a site file)."""
-    import json
-
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):
@@ -544,8 +548,6 @@ def _toml_tables(data: dict, prefix: str = "") -> list[str]:
 
 def _config_paths(value) -> set:
     """Every file path a resolved config names (the loader resolves them to absolute)."""
-    from pathlib import Path
-
     if isinstance(value, Path):
         return {value}
     if dataclasses.is_dataclass(value):
@@ -560,8 +562,6 @@ def aimed_site_toml(site, elevation_deg: float, azimuth_deg: float, note: str) -
     """The site file with the aimed rail setting: the same keys, the ``[launch]`` elevation and
     azimuth replaced, and the files it names (sounding, profile, weather file...) as absolute
     paths, since the copy is written elsewhere."""
-    import tomllib
-
     data = tomllib.loads(site.path.read_text(encoding="utf-8-sig"))
     data["launch"]["elevation_deg"] = float(elevation_deg)
     data["launch"]["azimuth_deg"] = float(azimuth_deg)
@@ -609,12 +609,6 @@ def run_aimed(inputs, result: dict, *, out_dir="results", run_id=None, report=Tr
     and wind it was aimed from); the report is written after that, so that it can say so.
     Returns the run directory.
     """
-    import json
-    import tempfile
-    from pathlib import Path
-
-    from dispersion import runner, stats
-
     record = aim_record(result, inputs)
     note = (f"Aimed by `dispersion aim` from {inputs.site.path}: rail elevation "
             f"{result['elevation_deg']:.4f} deg (site {record['site_elevation_deg']:g}), "
@@ -636,7 +630,7 @@ def run_aimed(inputs, result: dict, *, out_dir="results", run_id=None, report=Tr
                 kept = str((run_dir / entry["copy"]).resolve())
                 manifest["site"]["path"] = entry["path"] = kept
         manifest["aim"] = record
-        stats.atomic_write_text(path, json.dumps(manifest, indent=1, allow_nan=False))
+        rundir.write_json(path, manifest)
 
     with tempfile.TemporaryDirectory(prefix="dispersion-aim-") as tmp:
         site_path = Path(tmp) / f"{inputs.site.path.stem}-aimed.toml"
@@ -644,7 +638,7 @@ def run_aimed(inputs, result: dict, *, out_dir="results", run_id=None, report=Tr
         try:
             run_dir = runner.run(inputs.rocket.path, site_path, out_dir=out_dir, run_id=run_id,
                                  wind_file=inputs.wind_file, wind_time=inputs.wind_time,
-                                 report=False, **run_kwargs)
+                                 **run_kwargs)
         except ConfigError:
             raise  # nothing written (or another run's directory: leave it alone)
         except BaseException:
@@ -653,6 +647,5 @@ def run_aimed(inputs, result: dict, *, out_dir="results", run_id=None, report=Tr
     record_aim()
     summary = stats.write_summary(run_dir)  # again: it names the site file the run now reads
     if report:
-        from dispersion import report as report_mod
         report_mod.write_report(run_dir, summary)
     return run_dir

@@ -313,9 +313,8 @@ def validate(points_deg, pad_lat_deg, pad_lon_deg, pad_elevation_m, where=KEY):
                           f"[-180, 360], got {list(points_deg[k])!r}")
 
     pad = (float(pad_lat_deg), float(pad_lon_deg), float(pad_elevation_m))
-    from dispersion.windinfo import great_circle_km
 
-    far = great_circle_km(pad[0], pad[1], lat, lon)
+    far = geo.great_circle_km(pad[0], pad[1], lat, lon)
     if np.any(far > MAX_VERTEX_DISTANCE_KM):
         k = int(np.argmax(far))
         raise ConfigError(f"{where} point {int(index[k])} {list(points_deg[int(index[k])])!r} "

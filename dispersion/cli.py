@@ -20,7 +20,10 @@ import sys
 import time
 from pathlib import Path
 
-from dispersion import __version__
+import numpy as np
+
+from dispersion import __version__, aim, flight, limits, rundir, runner, stats, windinfo
+from dispersion import report as report_mod
 from dispersion.errors import ConfigError
 
 
@@ -170,26 +173,24 @@ def _run_dir(path: str) -> Path:
 
 def _intact_run_dir(path: str) -> Path:
     """A run directory whose part files match its manifest; else exit 2 naming the file."""
-    from dispersion import stats
-
     run_dir = _run_dir(path)
-    stats.require_intact(run_dir)
+    rundir.require_intact(run_dir)
     return run_dir
 
 
 def _cmd_run(args) -> int:
-    from dispersion import runner, stats
-
     t0 = time.perf_counter()
     run_dir = runner.run(args.rocket, args.site, n=args.n, seed=args.seed, jobs=args.jobs,
                          chunk_size=args.chunk_size, out_dir=args.out, run_id=args.run_id,
                          resume=args.resume, sampler=args.sampler, wind_file=args.wind,
                          backend=args.backend, scheduler=args.scheduler,
-                         report=not args.no_report, wind_time=args.wind_time,
-                         until_decided=args.until_decided, max_outside=args.max_outside,
-                         wind_members=args.wind_members, wind_window=args.wind_window)
-    wall = time.perf_counter() - t0
+                         wind_time=args.wind_time, until_decided=args.until_decided,
+                         max_outside=args.max_outside, wind_members=args.wind_members,
+                         wind_window=args.wind_window)
     summary = stats.read_summary(run_dir)
+    if not args.no_report:
+        report_mod.write_report(run_dir, summary)
+    wall = time.perf_counter() - t0
     print(stats.format_summary(summary))
     code, lines = stats.verdict(summary, args.max_outside)
     print(lines[0] if code != 2 else "no range boundary: no go / no-go verdict")
@@ -217,8 +218,6 @@ def _wall_time_line(wall: float, session: dict, resumed: bool, report: bool) -> 
 
 
 def _fmt(value, unit="", spec="{:.1f}"):
-    import math
-
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-"
     return spec.format(value) + (f" {unit}" if unit else "")
@@ -241,8 +240,6 @@ def _thrust_to_weight(vehicle, env) -> dict:
         largest thrust over the weight along the rail at any knot [-], liftoff needs > 1;
         ``first_above_s``: the first knot where it exceeds 1 [s], NaN if none.
     """
-    import numpy as np
-
     m = vehicle.motor
     g0 = float(env.table[3, 0])  # gravity at the pad, as in the engine's liftoff rule
     t = m.time_s
@@ -283,8 +280,6 @@ def _opening_time(chute, track, apogee_time_s: float, apogee_altitude_m: float) 
     trajectory of a scenario the chute opens in; the crossing is located inside the step, so a
     recorded sample lies on it (the linear interpolation below is then exact).
     """
-    import numpy as np
-
     t, h = track["time_s"], track["altitude_m"]
     if chute.deploy == "apogee" or apogee_altitude_m <= chute.deploy_altitude_m:
         t_open = apogee_time_s + chute.delay_s
@@ -301,8 +296,6 @@ def _opening_time(chute, track, apogee_time_s: float, apogee_altitude_m: float) 
 
 def _print_events(c: dict, vehicle, track, tw: dict) -> None:
     """The nominal flight's event table, then its rail-exit and stability lines."""
-    import numpy as np
-
     def altitude_at(t):
         """Altitude AGL on the recorded trajectory at time t [m]; NaN without one."""
         if track is None or not np.isfinite(t):
@@ -378,8 +371,6 @@ def _print_events(c: dict, vehicle, track, tw: dict) -> None:
 
 
 def _cmd_fly(args) -> int:
-    from dispersion import flight, runner
-
     out = Path(args.out) if args.out else None
     if out is not None and out.suffix.lower() not in (".csv", ".parquet"):
         raise ConfigError(f"{out}: --out must end in .csv or .parquet")
@@ -398,8 +389,6 @@ def _cmd_fly(args) -> int:
     res = flight.fly(vehicle, inputs.env, n=1, record=True)
     c = {k: float(v[0]) for k, v in res.columns.items()}
     status = res.status_names()[0]
-    from dispersion import windinfo
-
     apogee = c["apogee_altitude_m"]
     windinfo.warn(inputs, apogee if math.isfinite(apogee) else None)
     print(f"{inputs.rocket.name} at {inputs.site.name}: {status}")
@@ -413,7 +402,7 @@ def _cmd_fly(args) -> int:
     else:
         _print_events(c, vehicle, track, tw)
     if out is not None and track is not None:
-        import pandas as pd
+        import pandas as pd  # delayed: 0.3 s of start-up that only `fly --out` needs
 
         first = vehicle.scenarios[0]
         frame = pd.DataFrame(track)
@@ -432,8 +421,6 @@ def _cmd_fly(args) -> int:
 
 
 def _cmd_stats(args) -> int:
-    from dispersion import stats
-
     summary = stats.write_summary(_intact_run_dir(args.run_dir))
     if args.json:
         print(json.dumps(summary, indent=1, allow_nan=False))
@@ -443,12 +430,10 @@ def _cmd_stats(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from dispersion import report, stats
-
     _check_probability(args.max_outside)
     run_dir = _intact_run_dir(args.run_dir)
     summary = stats.write_summary(run_dir)
-    path = report.write_report(run_dir, summary, max_outside=args.max_outside)
+    path = report_mod.write_report(run_dir, summary, max_outside=args.max_outside)
     print(f"wrote {path}, {run_dir / 'landing.kml'}, {run_dir / 'landing.geojson'}")
     return 0
 
@@ -460,8 +445,6 @@ def _check_probability(value: float) -> float:
 
 
 def _cmd_check(args) -> int:
-    from dispersion import stats
-
     _check_probability(args.max_outside)
     code, lines = stats.check(_run_dir(args.run_dir), args.max_outside)
     for line in lines:
@@ -477,8 +460,6 @@ def _cmd_aim(args) -> int:
     """``dispersion aim``: the wind weighting table and the aimed rail setting
     (:mod:`dispersion.aim`); with ``--run``, the Monte Carlo run at that setting, whose
     manifest records ``aim``."""
-    from dispersion import aim, runner, stats, windinfo
-
     aim.parse_target(args.target)  # bad flags fail before anything is loaded or flown
     aim.check_max_tilt(args.max_tilt_deg)
     if args.run and args.run_id is not None:
@@ -515,8 +496,6 @@ COMMANDS["aim"] = _cmd_aim
 
 def _cmd_limits(args) -> int:
     """``dispersion limits``: the launch-commit wind table (:mod:`dispersion.limits`)."""
-    from dispersion import limits
-
     run_dir, result = limits.limits(
         args.rocket, args.site, directions=args.directions, speeds=args.speeds, n=args.n,
         seed=args.seed, jobs=args.jobs, chunk_size=args.chunk_size, out_dir=args.out,

@@ -27,6 +27,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from dispersion import boundary as boundary_checks
+from dispersion import weather
 from dispersion.errors import ConfigError
 from dispersion.motor import motor_names
 
@@ -393,9 +394,7 @@ def _wind_members(wt: _Table, model: str):
     if window is not None:
         if not members:
             wt._fail("window", "is only used with members = true")
-        from dispersion.members import parse_window
-
-        window = parse_window(window, wt._where("window"))
+        window = weather.parse_window(window, wt._where("window"))
     files = None
     raw = wt._get("files", model == "members")
     if raw is not None:
@@ -752,9 +751,7 @@ def load_site(path: str | Path) -> SiteConfig:
             wt._fail("model", 'is "reanalysis": temperature and pressure come from its `file`; '
                               'remove the [atmosphere] sounding and ground values')
         if weather_time is not None:
-            from dispersion.weather import format_time, parse_time
-
-            weather_time = format_time(parse_time(weather_time, wt._where("time")))
+            weather_time = weather.format_time(weather.parse_time(weather_time, wt._where("time")))
     tt = wt.table("turbulence", required=False)
     turbulence = None
     if tt is not None:

@@ -23,7 +23,7 @@ import numpy as np
 import shapely
 from shapely.geometry.polygon import orient
 
-from dispersion import geo, stats
+from dispersion import geo, rundir, stats
 
 # One colour per scenario, shared with the report's maps (matplotlib tab10).
 SCENARIO_COLORS = {"main": "#1f77b4", "drogue": "#ff7f0e", "ballistic": "#d62728"}
@@ -41,14 +41,14 @@ __all__ = ["write_kml", "write_geojson", "ellipse_features", "SCENARIO_COLORS", 
 
 
 def _site(run_dir):
-    manifest = stats.load_manifest(run_dir)
+    manifest = rundir.load_manifest(run_dir)
     site = (manifest.get("site") or {}).get("config") or {}
     rocket = (manifest.get("rocket") or {}).get("config") or {}
     return manifest, site, rocket
 
 
 def _to_lonlat(east, north, site):
-    lat0, lon0, h0 = stats._pad(site)
+    lat0, lon0, h0 = stats.pad_origin(site)
     lat, lon, _ = geo.enu_to_geodetic(east, north, 0.0, lat0, lon0, h0)
     return np.round(np.atleast_1d(lon), _DECIMALS), np.round(np.atleast_1d(lat), _DECIMALS)
 
@@ -183,7 +183,7 @@ def write_kml(run_dir, summary=None, path=None, points=True, max_points=500):
     summary = summary if summary is not None else stats.read_summary(run_dir)
     path = Path(path) if path is not None else run_dir / "landing.kml"
     manifest, site, rocket = _site(run_dir)
-    lat0, lon0, _ = stats._pad(site)
+    lat0, lon0, _ = stats.pad_origin(site)
     title = f"{rocket.get('name') or 'rocket'} at {site.get('name') or 'site'}: landing zones"
     parts = [
         '<?xml version="1.0" encoding="UTF-8"?>',
@@ -247,7 +247,7 @@ def write_kml(run_dir, summary=None, path=None, points=True, max_points=500):
                 )
         parts.append("</Folder>")
     parts += ["</Document>", "</kml>", ""]
-    stats.atomic_write_text(path, "\n".join(parts))
+    rundir.atomic_write_text(path, "\n".join(parts))
     return path
 
 
@@ -288,7 +288,7 @@ def write_geojson(run_dir, summary=None, path=None, points=True, max_points=500)
     summary = summary if summary is not None else stats.read_summary(run_dir)
     path = Path(path) if path is not None else run_dir / "landing.geojson"
     manifest, site, rocket = _site(run_dir)
-    lat0, lon0, h0 = stats._pad(site)
+    lat0, lon0, h0 = stats.pad_origin(site)
     features = [
         {
             "type": "Feature",
@@ -328,5 +328,5 @@ def write_geojson(run_dir, summary=None, path=None, points=True, max_points=500)
         },
         "features": features,
     }
-    stats.atomic_write_text(path, json.dumps(stats._json_clean(doc), allow_nan=False) + "\n")
+    rundir.atomic_write_text(path, json.dumps(rundir.json_clean(doc), allow_nan=False) + "\n")
     return path

@@ -29,6 +29,8 @@ __all__ = [
     "geodetic_to_enu",
     "WGS84_A",
     "WGS84_F",
+    "EARTH_MEAN_RADIUS_KM",
+    "great_circle_km",
 ]
 
 
@@ -161,3 +163,33 @@ def geodetic_to_enu(lat_deg, lon_deg, h_m, lat0_deg, lon0_deg, h0_m):
     north = dx * n_hat[0] + dy * n_hat[1] + dz * n_hat[2]
     up = dx * u_hat[0] + dy * u_hat[1] + dz * u_hat[2]
     return east, north, up
+
+
+#: Mean Earth radius R1 = (2a + b) / 3 of GRS 80 (Moritz, "Geodetic Reference System 1980",
+#: Bull. Geodesique 54, 1980) [km]. The sphere's great-circle distance is within 0.5 % of the
+#: ellipsoid's, plenty for a warning.
+EARTH_MEAN_RADIUS_KM = 6371.0088
+
+
+def great_circle_km(lat1_deg, lon1_deg, lat2_deg, lon2_deg):
+    """Great-circle distance on the mean-radius sphere, by the haversine formula.
+
+    Parameters
+    ----------
+    lat1_deg, lon1_deg, lat2_deg, lon2_deg : array_like, shape (N,) or scalar
+        Latitudes (north positive) and longitudes (east positive). [deg]
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Distance. [km]
+
+    Notes
+    -----
+    d = 2 R asin sqrt(sin^2(dphi/2) + cos phi1 cos phi2 sin^2(dlambda/2)) (Sinnott, "Virtues of
+    the haversine", Sky and Telescope 68, 1984, p. 159), R = :data:`EARTH_MEAN_RADIUS_KM`.
+    """
+    p1, p2 = np.radians(lat1_deg), np.radians(lat2_deg)
+    dp, dl = p2 - p1, np.radians(np.asarray(lon2_deg, float) - np.asarray(lon1_deg, float))
+    a = np.sin(dp / 2) ** 2 + np.cos(p1) * np.cos(p2) * np.sin(dl / 2) ** 2
+    return (2.0 * EARTH_MEAN_RADIUS_KM * np.arcsin(np.sqrt(np.clip(a, 0.0, 1.0))))[()]

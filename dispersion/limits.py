@@ -4,7 +4,7 @@
 from north [deg]) and speeds [m/s]. Each cell flies a Monte Carlo of ``n`` rockets in a wind
 shaped as the site's wind model (:func:`cell_wind`) and counts, per scenario, the rockets that
 land outside the range boundary or have no ok landing (as ``dispersion check`` counts them,
-``runner._chunk_outside``). A cell is GO when every scenario's 95 % upper bound on P(outside) is
+``runner.chunk_outside``). A cell is GO when every scenario's 95 % upper bound on P(outside) is
 at most ``max_outside``; the limit of a direction is the largest speed that is GO *and every
 smaller speed of the grid is GO too* (monotonicity in speed is not assumed: a direction with a
 NO-GO cell below a GO one is limited below the NO-GO cell).
@@ -33,6 +33,7 @@ atomically; ``resume`` skips those. Results do not depend on ``jobs``.
 
 from __future__ import annotations
 
+import base64
 import dataclasses
 import datetime as _dt
 import hashlib
@@ -42,12 +43,15 @@ import math
 import sys
 from pathlib import Path
 
+import joblib
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+from tqdm import tqdm
 
-from dispersion import __version__, config, flight, runner, sequential, stats, windinfo
+from dispersion import __version__, config, flight, rundir, runner, sequential, stats, windinfo
 from dispersion import boundary as range_boundary
+from dispersion import report as report_mod
 from dispersion import wind as wind_mod
 from dispersion.errors import ConfigError
 
@@ -378,9 +382,8 @@ def polar_figure(result: dict) -> bytes:
     """PNG: polar heat map, angle = direction the wind blows from (north up, clockwise), radius
     = speed, colour = worst scenario's upper bound on P(outside) (log scale); the GO region is
     outlined in black and NO-GO cells are marked with a cross."""
-    from matplotlib.colors import LogNorm
-
-    from dispersion.report import _png, plt
+    plt = report_mod.pyplot()
+    from matplotlib.colors import LogNorm  # delayed: with pyplot, only when a figure is drawn
 
     dirs, speeds = result["directions_deg"], result["speeds_mps"]
     worst = _worst(result)
@@ -421,15 +424,11 @@ def polar_figure(result: dict) -> bytes:
                  "radius: surface wind speed [m/s]; black outline: GO; x: NO-GO)", fontsize=9)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=ax, pad=0.1, shrink=0.8, label="P(outside) upper bound")
-    return _png(fig)
+    return report_mod.png_bytes(fig)
 
 
 def render_html(result: dict) -> str:
     """``limits.html``: the polar heat map and a printable GO / NO-GO table (escaped)."""
-    import base64
-
-    from dispersion.report import _e
-
     png = base64.b64encode(polar_figure(result)).decode("ascii")
     worst = {}
     for e in result["cells"]:
@@ -439,7 +438,7 @@ def render_html(result: dict) -> str:
         w[1] = max(w[1], e["upper_95"])
         if e["margin_99_m"] is not None:
             w[2] = e["margin_99_m"] if w[2] is None else min(w[2], e["margin_99_m"])
-    heads = "".join(f"<th>{_e(_key(s))} m/s</th>" for s in result["speeds_mps"])
+    heads = "".join(f"<th>{report_mod.escape(_key(s))} m/s</th>" for s in result["speeds_mps"])
     rows = []
     for d in result["directions_deg"]:
         tds = []
@@ -449,29 +448,29 @@ def render_html(result: dict) -> str:
             tds.append(f"<td class='{'go' if go else 'no'}'>{'GO' if go else 'NO-GO'}<br>"
                        f"<small>{up:.1e}</small>{mtxt}</td>")
         limit = result["max_go_speed_mps"][_key(d)]
-        rows.append(f"<tr><th>{_e(_key(d))}</th>{''.join(tds)}<td><b>"
-                    f"{'none' if limit is None else _e(_key(limit)) + ' m/s'}</b></td></tr>")
+        rows.append(f"<tr><th>{report_mod.escape(_key(d))}</th>{''.join(tds)}<td><b>"
+                    f"{'none' if limit is None else report_mod.escape(_key(limit)) + ' m/s'}</b></td></tr>")
     n_text = (f"up to {result['n']:,} rockets per cell, stopping once settled"
               if result["until_decided"] else f"{result['n']:,} rockets per cell")
     return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>Wind limits: {_e(result['rocket'])}</title>
+<html lang="en"><head><meta charset="utf-8"><title>Wind limits: {report_mod.escape(result['rocket'])}</title>
 <style>body{{font-family:sans-serif;max-width:60em;margin:1em auto}}
 table{{border-collapse:collapse}}td,th{{border:1px solid #888;padding:2px 6px;text-align:center}}
 td.go{{background:#d9f2d9}}td.no{{background:#f6d0d0}}
 @media print{{img{{max-width:100%}}body{{margin:0}}}}</style></head><body>
 <h1>Launch-commit wind limits</h1>
-<p>{_e(result['rocket'])} at {_e(result['site'])}. Run {_e(result['run_id'])},
-dispersion {_e(result['version'])}, seed entropy {_e(result['seed_entropy'])},
-{_e(n_text)}; the same rockets in every cell (common random numbers).</p>
-<p>Wind: {_e(result['wind_shape'])}; direction is where the surface wind blows from.
-GO: every scenario's ({_e(', '.join(result['scenarios']))}) 95 % upper bound on P(outside)
-({_e(result['bound'])}) is at most {_e(f"{result['max_outside']:g}")}; a rocket without an ok
+<p>{report_mod.escape(result['rocket'])} at {report_mod.escape(result['site'])}. Run {report_mod.escape(result['run_id'])},
+dispersion {report_mod.escape(result['version'])}, seed entropy {report_mod.escape(result['seed_entropy'])},
+{report_mod.escape(n_text)}; the same rockets in every cell (common random numbers).</p>
+<p>Wind: {report_mod.escape(result['wind_shape'])}; direction is where the surface wind blows from.
+GO: every scenario's ({report_mod.escape(', '.join(result['scenarios']))}) 95 % upper bound on P(outside)
+({report_mod.escape(result['bound'])}) is at most {report_mod.escape(f"{result['max_outside']:g}")}; a rocket without an ok
 landing counts as outside.</p>
 <img src="data:image/png;base64,{png}" alt="polar heat map of the wind limits">
 <h2>Table</h2>
 <p>Rows: wind from [deg]; columns: surface wind speed. Each cell: GO / NO-GO, the worst
 scenario's upper bound, and the smallest 99 % ellipse margin to the boundary over the scenarios
-(negative: the ellipse crosses it). Limit: {_e(result['max_go_speed_definition'])}.</p>
+(negative: the ellipse crosses it). Limit: {report_mod.escape(result['max_go_speed_definition'])}.</p>
 <table><tr><th>from [deg]</th>{heads}<th>limit</th></tr>
 {chr(10).join(rows)}
 </table></body></html>
@@ -538,7 +537,7 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
     if scheduler is not None and backend != "dask":
         raise ConfigError("--scheduler: only used with --backend dask")
     if scheduler is not None:
-        runner._probe_scheduler(scheduler)
+        runner.probe_scheduler(scheduler)
     n, chunk_size, sampler = runner.run_sizes(n, chunk_size, sampler, jobs, until_decided,
                                               "rockets per cell")
     if seed is not None and seed < 0:
@@ -591,7 +590,7 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
         (run_dir / "cells").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"{out_dir}: --out cannot hold a run ({exc.strerror})") from None
-    stats.atomic_write_text(run_dir / "manifest.json", json.dumps(manifest, indent=1))
+    rundir.atomic_write_text(run_dir / "manifest.json", json.dumps(manifest, indent=1))
     runner.copy_inputs(run_dir, inputs)
     digest = _cell_digest(manifest)
 
@@ -614,11 +613,9 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
     def record(rec):
         rec["digest"] = digest
         path = run_dir / "cells" / f"{cell_name(rec['direction_deg'], rec['speed_mps'])}.json"
-        stats.atomic_write_text(path, json.dumps(rec, indent=1, allow_nan=False))
+        rundir.atomic_write_text(path, json.dumps(rec, indent=1, allow_nan=False))
         done[(rec["direction_deg"], rec["speed_mps"])] = rec
         bar.update(1)
-
-    from tqdm import tqdm
 
     if progress is None:
         progress = sys.stderr.isatty()
@@ -629,10 +626,8 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
             for d, s in todo:
                 record(fly_cell(inputs, plan, d, s))
         elif todo or backend == "dask":
-            import joblib
-
             # loky processes, or a Dask cluster (local, or --scheduler's) as `run` uses
-            context, client = runner._parallel(jobs, backend, scheduler, shared=[inputs])
+            context, client = runner.parallel(jobs, backend, scheduler, shared=[inputs])
             try:
                 with context:
                     for rec in joblib.Parallel(n_jobs=jobs, return_as="generator_unordered")(
@@ -649,12 +644,12 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
     finally:
         bar.close()
     cells = [done[(d, s)] for d in dirs for s in spds]
-    result = stats._json_clean(build_result(inputs, plan, run_id, dirs, spds, cells))
-    stats.atomic_write_text(run_dir / "limits.json",
+    result = rundir.json_clean(build_result(inputs, plan, run_id, dirs, spds, cells))
+    rundir.atomic_write_text(run_dir / "limits.json",
                             json.dumps(result, indent=1, allow_nan=False) + "\n")
     buf = io.BytesIO()
     pq.write_table(_table(result), buf, compression="zstd")
-    stats.atomic_write_bytes(run_dir / "limits.parquet", buf.getvalue())
+    rundir.atomic_write_bytes(run_dir / "limits.parquet", buf.getvalue())
     if report:
-        stats.atomic_write_text(run_dir / "limits.html", render_html(result))
+        rundir.atomic_write_text(run_dir / "limits.html", render_html(result))
     return run_dir, result

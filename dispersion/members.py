@@ -10,7 +10,7 @@ varies. A *member* is one profile of wind and air:
 - one of several wind files (``--wind-members A B ...``): CSV profiles (flown in the site's
   air), Wyoming soundings or single-instant weather files (flown with their own air).
 
-:func:`load` reads the set once into :class:`~dispersion.flight.WindMember` objects; the
+:func:`load` reads the set once into :class:`~dispersion.wind.WindMember` objects; the
 environment tabulates each on its member grid (:meth:`~dispersion.flight.Environment.member_tables`)
 and the engine looks each rocket's row up by its member index, so a rocket costs an index, not a
 copy of a profile.
@@ -35,35 +35,16 @@ from pathlib import Path
 
 import numpy as np
 
-from dispersion import atmosphere, weather, wind as wind_mod
+from dispersion import atmosphere, weather
+from dispersion import wind as wind_mod
 from dispersion.errors import ConfigError
+from dispersion.wind import WindMember
 
-__all__ = ["WINDOW_HELP", "parse_window", "resolve", "load", "nominal", "draw", "manifest_block",
-           "envelope"]
-
-WINDOW_HELP = "START/END in ISO 8601 UTC, e.g. 2023-10-13T08:00Z/2023-10-13T18:00Z"
-
-
-def parse_window(text, what="--wind-window"):
-    """(start, end) as ISO UTC text from ``START/END`` (or a pair); ConfigError if malformed
-    or reversed."""
-    if isinstance(text, (list, tuple)):
-        parts = list(text)
-    else:
-        parts = str(text).split("/")
-    if len(parts) != 2:
-        raise ConfigError(f"{what}: {text!r} is not a window; expected {WINDOW_HELP}")
-    start, end = (weather.parse_time(p, what) for p in parts)
-    if end < start:
-        raise ConfigError(f"{what}: the window ends ({weather.format_time(end)}) before it "
-                          f"starts ({weather.format_time(start)})")
-    return weather.format_time(start), weather.format_time(end)
-
+__all__ = ["resolve", "load", "nominal", "draw", "manifest_block", "envelope",
+           "member_kind_words"]
 
 def _weather_members(path, site, window):
     """Members of one weather file: the time steps in the window (or all) x its numbers."""
-    from dispersion.flight import WindMember
-
     path = Path(path)
     times = weather.file_times(path)
     numbers = weather.file_members(path)
@@ -95,8 +76,6 @@ def _weather_members(path, site, window):
 
 def _file_members(paths, site, site_atmosphere, wind_time):
     """Members from several wind files, one each."""
-    from dispersion.flight import WindMember, wind_from_file
-
     paths = [Path(p) for p in paths]
     names = [p.name for p in paths]
     labels = names if len(set(names)) == len(names) else [str(p) for p in paths]
@@ -105,7 +84,7 @@ def _file_members(paths, site, site_atmosphere, wind_time):
         raise ConfigError(f"{dup}: --wind-members names this file twice")
     out = []
     for path, label in zip(paths, labels):
-        wind, air = wind_from_file(path, site.elevation_m, latitude_deg=site.latitude_deg,
+        wind, air = weather.wind_from_file(path, site.elevation_m, latitude_deg=site.latitude_deg,
                                    longitude_deg=site.longitude_deg, time=wind_time)
         atmos = (atmosphere.Atmosphere.from_sounding(air, site.elevation_m) if air is not None
                  else site_atmosphere)
@@ -162,7 +141,7 @@ def resolve(site, wind_file=None, wind_members=None, wind_window=None):
     None}; ConfigError naming the flag or key when they do not fit together.
     """
     w = site.wind
-    window = parse_window(wind_window) if wind_window is not None else None
+    window = weather.parse_window(wind_window) if wind_window is not None else None
     if wind_members is None and wind_window is not None and not w.members:
         raise ConfigError("--wind-window: only used with --wind-members (the time steps of a "
                           "weather file flown as members)")
@@ -193,8 +172,6 @@ def resolve(site, wind_file=None, wind_members=None, wind_window=None):
 def nominal(request, members, site, wind_time=None):
     """The member the nominal flight flies: the weather file at ``wind_time`` (its first
     ensemble number) when a time is given for a weather file's members, else the first."""
-    from dispersion.flight import WindMember
-
     if request["weather_file"] is None or wind_time is None:
         return members[0]
     path = request["weather_file"]
@@ -275,3 +252,18 @@ def manifest_block(env, kind, heights_m, *, window=None, nominal=None) -> dict:
                          "temperature_k": temperature},
             "envelope": envelope(h, east, north),
             "records": [m.record for m in env.members]}
+
+
+_MEMBER_KINDS = {"time": ("time step", "time steps"),
+                 "number": ("ensemble member", "ensemble members"),
+                 "time_number": ("time step of one ensemble member",
+                                 "time steps x ensemble members"),
+                 "file": ("wind file", "wind files")}
+
+
+def member_kind_words(kind, count=2):
+    """What a run's weather members are, in words (``"time steps"``, ``"ensemble member"``, ...);
+    ``kind`` as in ``manifest["wind"]["members"]["kind"]``, singular when count is 1."""
+    one, many = _MEMBER_KINDS.get(kind, ("weather member", "weather members"))
+    return one if count == 1 else many
+

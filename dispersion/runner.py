@@ -12,7 +12,7 @@ depends on the seed, the sampler and the chunk size alone, so the resumed run is
 uninterrupted one. Each part's SHA-256 and row count go into its manifest entry when it is
 written; ``--resume`` flies again any part that is missing or no longer matches them, and
 ``stats``, ``report`` and ``check`` refuse a run whose parts do not match
-(:func:`dispersion.stats.verify_parts`).
+(:func:`dispersion.rundir.verify_parts`).
 
 Before the first chunk, ``inputs/`` receives a byte copy of every file the run read (rocket and site
 TOML, motor, drag tables, wind profile or sounding, ``--wind`` file), so that the run can be re-read
@@ -23,15 +23,15 @@ Everything that can be wrong with the inputs is checked before the run directory
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import dataclasses
 import datetime as _dt
-import fcntl
 import functools
 import hashlib
 import json
+import logging
 import os
-import re
 import sys
 import time
 import uuid
@@ -39,22 +39,34 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+import joblib
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+from tqdm import tqdm
 
-from dispersion import __version__, config, flight, sampling, sequential, stats
+from dispersion import (
+    __version__,
+    config,
+    flight,
+    members,
+    rundir,
+    sampling,
+    sequential,
+    stats,
+    weather,
+    windinfo,
+)
+from dispersion import boundary as range_boundary
+from dispersion import wind as wind_mod
 from dispersion.errors import ConfigError
+from dispersion.rundir import ATTEMPT, INPUTS, PART, check_run_id
 
-RUN_ID = re.compile(r"^[A-Za-z0-9_.\-]+$")
-PART = "part-{:05d}.parquet"
 DEFAULT_N = 5000
 #: ``--until-decided`` defaults: at most this many rockets, judged after every chunk of this size
 UNTIL_DECIDED_N = 20_000
 UNTIL_DECIDED_CHUNK = 1000
 DEFAULT_CHUNK = 8192  # = flight.MAX_BATCH: one batch per chunk, the per-step overhead over the most rockets
-INPUTS = "inputs"  # the run's copies of its input files
-ATTEMPT = ".attempt-"  # samples/.attempt-NNNNN-<pid>-<uuid>: one per attempt to fly chunk NNNNN
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -125,19 +137,17 @@ def load_inputs(rocket_path=None, site_path=None, wind_file=None, wind_time=None
     vehicle = flight.Vehicle.from_config(rocket)
     wind_path = Path(wind_file).resolve() if wind_file is not None else None
     if wind_time is not None:
-        from dispersion.weather import format_time, parse_time
-        wind_time = format_time(parse_time(wind_time))
-    from dispersion import members as members_mod
-    request = members_mod.resolve(site, wind_path, wind_members, wind_window)
+        wind_time = weather.format_time(weather.parse_time(wind_time))
+    request = members.resolve(site, wind_path, wind_members, wind_window)
     kind, files, window, loaded = None, (), None, None
     if request is not None:
         if wind_time is None and request["weather_file"] is not None and wind_path is None:
             wind_time = site.wind.time  # the site's instant: the nominal member
         _, site_air = flight.site_atmosphere(site)
-        found, kind = members_mod.load(site, site_air, weather_file=request["weather_file"],
+        found, kind = members.load(site, site_air, weather_file=request["weather_file"],
                                        files=request["files"], window=request["window"],
                                        wind_time=wind_time)
-        loaded = (found, members_mod.nominal(request, found, site, wind_time))
+        loaded = (found, members.nominal(request, found, site, wind_time))
         files = tuple(request["files"] or [request["weather_file"]])
         window = request["window"]
         if request["files"] is not None:
@@ -168,12 +178,10 @@ def describe_inputs(inputs: Inputs) -> list[str]:
     if inputs.wind_file is not None:
         lines.append(f"wind: {inputs.wind_file} (--wind, replaces the site's wind)")
     if inputs.members_kind is not None:
-        from dispersion.stats import member_kind_words
-
         count = len(inputs.env.members)
         window = (f" in {inputs.wind_window[0]}/{inputs.wind_window[1]}" if inputs.wind_window
                   else "")
-        lines.append(f"weather members: {count} {member_kind_words(inputs.members_kind, count)}"
+        lines.append(f"weather members: {count} {members.member_kind_words(inputs.members_kind, count)}"
                      f"{window}, one per rocket (nominal flight: {inputs.nominal_member})")
     return lines
 
@@ -211,7 +219,7 @@ def copy_inputs(run_dir: Path, inputs: Inputs) -> list[dict]:
             data = dest.read_bytes()
         else:
             data = path.read_bytes()
-            stats.atomic_write_bytes(dest, data)
+            rundir.atomic_write_bytes(dest, data)
         entries.append({"role": role, "path": str(path), "copy": copy,
                         "sha256": hashlib.sha256(data).hexdigest()})
     return entries
@@ -252,14 +260,6 @@ def turbulence_top(vehicle: flight.Vehicle, env: flight.Environment) -> float:
     return min(max(bound, 2000.0), env.turbulence_top_m)
 
 
-def check_run_id(run_id: str) -> str:
-    """A run id is letters, digits, '-', '_' and '.' only, and not '.' or '..' (SPEC 3.1)."""
-    if not RUN_ID.fullmatch(run_id or "") or run_id in (".", ".."):
-        raise ConfigError(f"--run-id: {run_id!r} is not a valid run id; use letters, digits, "
-                          f"'-', '_' and '.' only")
-    return run_id
-
-
 def default_run_id(inputs: Inputs) -> str:
     """UTC timestamp plus a short hash of the configs, e.g. ``20261212T191500Z-3f9a1c2e``."""
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
@@ -291,7 +291,6 @@ def chunk_members(inputs: Inputs, entropy: int, k: int, first_id: int, n: int):
     (:func:`dispersion.members.draw`, from a child of chunk k's seed)."""
     if not inputs.env.members:
         return None
-    from dispersion import members
     return members.draw(chunk_seed(entropy, k), first_id, n, len(inputs.env.members))
 
 
@@ -302,8 +301,7 @@ def draw_chunk(inputs: Inputs, entropy: int, k: int, n: int, sampler: str):
     turbulence = None
     env = inputs.env
     if env.turbulence_std_mps > 0:
-        from dispersion.wind import draw_turbulence
-        turbulence = draw_turbulence(rng, n, env.turbulence_grid(), env.turbulence_std_mps,
+        turbulence = wind_mod.draw_turbulence(rng, n, env.turbulence_grid(), env.turbulence_std_mps,
                                      env.turbulence_length_m)
     return params, turbulence
 
@@ -366,7 +364,7 @@ def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n
     final = samples / PART.format(k)
     tmp = samples / f".{final.name}.{attempt}.tmp"
     try:
-        _write_part(tmp, data)
+        rundir.write_part(tmp, data)
         os.replace(tmp, final)
     except BaseException:
         tmp.unlink(missing_ok=True)  # disk full or interrupted: no half-written part is left
@@ -378,60 +376,8 @@ def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n
             "seconds": time.perf_counter() - t0}
 
 
-def _write_part(path: Path, data) -> None:
-    """Write a part's bytes and make them durable before the rename says "complete"."""
-    with open(path, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-
-
-def attempts(samples: Path) -> dict[int, int]:
-    """How many times each chunk was started, from the attempt markers in ``samples/``.
-
-    Every call of :func:`run_chunk` leaves ``.attempt-NNNNN-<pid>-<uuid>`` (dot-prefixed, so
-    Parquet readers skip it) before it flies, wherever it runs. A chunk with two or more was
-    started again: under Dask, the scheduler re-runs a task whose worker was lost (or whose
-    finished result was lost with it). Counting files works for every backend and needs nothing
-    from the scheduler but a directory shared with the workers, which the parts need anyway.
-    """
-    counts: dict[int, int] = {}
-    for marker in samples.glob(f"{ATTEMPT}*"):
-        k = int(marker.name[len(ATTEMPT):].split("-", 1)[0])
-        counts[k] = counts.get(k, 0) + 1
-    return counts
-
-
-def _clear_attempts(samples: Path) -> None:
-    """Remove the attempt markers, and the temporary files of attempts killed while writing."""
-    for path in [*samples.glob(f"{ATTEMPT}*"), *samples.glob(".part-*.tmp")]:
-        path.unlink(missing_ok=True)
-
-
-def part_problem(path: Path, rows: int, sha256: str | None = None) -> str | None:
-    """Why a part file cannot count as its chunk (None: it can). Resume flies such chunks again.
-
-    With the SHA-256 the manifest recorded when the part was written, the bytes must match it.
-    Without one (a part renamed just before its run was killed, so never recorded) the file must
-    decode in full and hold ``rows`` rows.
-    """
-    if not path.is_file():
-        return "missing"
-    problem = stats.part_problem(path, rows, sha256)
-    if problem is None and sha256 is None:
-        try:
-            pq.read_table(path)
-        except Exception as exc:  # noqa: BLE001 - any decoding failure means: fly it again
-            return f"unreadable Parquet ({type(exc).__name__})"
-    return problem
-
-
 # ---------------------------------------------------------------------------------------------
 # the manifest
-
-
-def _atomic_json(path: Path, obj) -> None:
-    stats.atomic_write_text(path, json.dumps(obj, indent=1, allow_nan=False))
 
 
 def _nominal_summary(inputs: Inputs) -> dict:
@@ -452,7 +398,6 @@ def new_manifest(inputs: Inputs, run_id: str, entropy: int, sampler: str, n: int
     site_cfg = config.to_dict(inputs.site)
     site_cfg["wind_config"] = site_cfg.pop("wind")
     nominal = _nominal_summary(inputs)
-    from dispersion import windinfo
     wind = windinfo.describe(inputs, nominal["apogee_altitude_m"])  # warns at the nominal apogee
     site_cfg["wind"] = wind["description"]
     n_chunks = -(-n // chunk_size)
@@ -518,7 +463,7 @@ def _check_resume(manifest: dict, inputs: Inputs, path: Path, entropy, sampler, 
 # the run
 
 
-def _parallel(jobs: int, backend: str, scheduler: str | None, shared=()):
+def parallel(jobs: int, backend: str, scheduler: str | None, shared=()):
     """The joblib configuration for the run's workers, and what to close after (or None).
 
     Under Dask, the arguments in ``shared`` (the same object in every call) are sent once to
@@ -526,10 +471,8 @@ def _parallel(jobs: int, backend: str, scheduler: str | None, shared=()):
     with the only copy would fail every chunk still to fly: the scheduler cannot recompute
     scattered data (distributed.scheduler, ``remove_worker``: "lost scattered data").
     """
-    import joblib
-
     if backend == "dask":
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client, LocalCluster  # delayed: the optional dask extra
 
         # A new Client becomes the default, which joblib's dask backend then uses.
         # (the client must exist before the joblib configuration that looks it up)
@@ -547,25 +490,9 @@ def _parallel(jobs: int, backend: str, scheduler: str | None, shared=()):
     return joblib.parallel_config(backend="loky", n_jobs=jobs), None
 
 
-@contextlib.contextmanager
-def _run_lock(run_dir: Path):
-    """Hold an exclusive lock on the run while this process writes it.
-
-    Two processes resuming one run would delete each other's temporary files and race on the
-    manifest. The lock is an ``flock`` on ``RUN_DIR/.lock``, released by the kernel when the
-    process ends however it ends, so a killed run never leaves a stale lock behind.
-    """
-    with open(run_dir / ".lock", "a") as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise ConfigError(f"{run_dir}: another process is writing this run") from None
-        yield
-
-
-def _probe_scheduler(address: str) -> None:
+def probe_scheduler(address: str) -> None:
     """Fail early (exit 2, nothing written) when the Dask scheduler cannot be reached."""
-    from dask.distributed import Client
+    from dask.distributed import Client  # delayed: the optional dask extra
 
     try:
         Client(address, timeout="10s").close()
@@ -597,8 +524,6 @@ def _silence_logs() -> None:
     distributed logs it (in the workers and here, some of it from callbacks that fire after
     the client is closed); the user asked for the stop, or a one-line error says why.
     """
-    import logging
-
     roots = ("distributed", "tornado", "asyncio")
     for name in [*roots, *logging.root.manager.loggerDict]:
         if name.split(".")[0] in roots:
@@ -620,7 +545,7 @@ def _close_quietly(closer) -> None:
 def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None = None,
         jobs: int = 1, chunk_size: int | None = None, out_dir="results",
         run_id: str | None = None, resume: bool = False, sampler: str | None = None,
-        wind_file=None, backend: str = "loky", scheduler: str | None = None, report: bool = True,
+        wind_file=None, backend: str = "loky", scheduler: str | None = None,
         progress: bool | None = None, wind_time: str | None = None,
         until_decided: bool = False, max_outside: float = 1e-3, wind_members=None,
         wind_window: str | None = None) -> Path:
@@ -632,6 +557,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
     directory exists, KeyboardInterrupt (Ctrl-C, and SIGTERM through the CLI's handler) becomes
     RunInterrupted and any other exception (disk full included) RunFailed, both naming the run
     directory; either leaves only complete parts, and ``--resume`` finishes the run.
+    The run ends with ``summary.json``; the report is the caller's (:mod:`dispersion.report`).
     ``wind_members`` and ``wind_window``: weather members (see :func:`load_inputs`).
     """
     if resume and run_id is None:
@@ -673,7 +599,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
     if scheduler is not None and backend != "dask":
         raise ConfigError("--scheduler: only used with --backend dask")
     if scheduler is not None:
-        _probe_scheduler(scheduler)
+        probe_scheduler(scheduler)
     inputs = load_inputs(rocket_path, site_path, wind_file, wind_time, wind_members,
                          wind_window)
     out_dir = Path(out_dir)
@@ -707,13 +633,13 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         except OSError as exc:
             raise ConfigError(f"{out_dir}: --out cannot hold a run ({exc.strerror})") from None
         with _kept_on_failure(run_dir):
-            _atomic_json(manifest_path, manifest)
+            rundir.write_json(manifest_path, manifest)
 
     for line in describe_inputs(inputs):
         print(f"dispersion: {line}", file=sys.stderr)
     for text in manifest.get("warnings", []):  # resumed runs say them again
         print(f"dispersion: warning: {text}", file=sys.stderr)
-    with _run_lock(run_dir), _kept_on_failure(run_dir):
+    with rundir.run_lock(run_dir), _kept_on_failure(run_dir):
         samples = run_dir / "samples"
         for stale in samples.glob(".part-*.tmp"):
             stale.unlink()  # left by a killed worker
@@ -721,7 +647,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         todo = _chunks_to_fly(manifest, samples)
         if todo:
             manifest["complete"] = False
-        _atomic_json(manifest_path, manifest)
+        rundir.write_json(manifest_path, manifest)
 
         t0 = time.perf_counter()
         wall_before = manifest.get("wall_time_s", 0.0)
@@ -730,8 +656,6 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         if jobs > len(todo) > 0:
             print(f"dispersion: note: --jobs {jobs} but {len(todo)} chunk(s) to fly; a smaller "
                   f"--chunk-size spreads the run over more workers", file=sys.stderr)
-        from tqdm import tqdm
-
         bar = tqdm(total=n, initial=n - sum(c["rows"] for c in todo), unit="rocket",
                    disable=not progress, desc=run_id, leave=False)
         retried = []
@@ -753,11 +677,8 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
              "flight_wall_time_s": round(time.perf_counter() - t0, 3),
              "retried_chunks": retried})
         manifest["complete"] = True
-        _atomic_json(manifest_path, manifest)
-        summary = stats.write_summary(run_dir)
-        if report:
-            from dispersion import report as report_mod
-            report_mod.write_report(run_dir, summary)
+        rundir.write_json(manifest_path, manifest)
+        stats.write_summary(run_dir)
         return run_dir
 
 
@@ -799,11 +720,11 @@ def _chunks_to_fly(manifest: dict, samples: Path) -> list[dict]:
     todo = []
     for chunk in manifest["chunks"]:
         path = samples / chunk["file"]
-        problem = part_problem(path, chunk["rows"], chunk.get("sha256"))
+        problem = rundir.part_problem(path, chunk["rows"], chunk.get("sha256"), decode=True)
         if problem is None:
             chunk["status"] = "done"
             if chunk.get("sha256") is None:
-                chunk["sha256"] = stats.file_sha256(path)
+                chunk["sha256"] = rundir.file_sha256(path)
             continue
         if chunk.get("status") == "done":
             print(f"dispersion: note: {path}: {problem}; flying chunk {chunk['index']} again",
@@ -848,13 +769,11 @@ def stopping_rule(inputs: Inputs, n: int, max_outside: float) -> dict:
             "method": sequential.METHOD, "decision": None, "rockets": 0, "stopped": None}
 
 
-def _chunk_outside(inputs: Inputs, poly, samples: Path, chunk: dict) -> dict:
+def chunk_outside(inputs: Inputs, poly, samples: Path, chunk: dict) -> dict:
     """Per scenario, the chunk's rockets that count as outside in the verdict: landed outside
     the boundary ``poly`` (:func:`boundary.polygon`), or no ok landing (as ``stats.verdict``
     counts them). Cached in the chunk."""
     if "outside" not in chunk:
-        from dispersion import boundary as range_boundary
-
         cols = [f"landing_{s}_{q}" for s in inputs.vehicle.scenarios
                 for q in ("east_m", "north_m", "status")]
         table = pq.read_table(samples / chunk["file"], columns=cols)
@@ -873,8 +792,6 @@ def _prefix_decision(inputs: Inputs, samples: Path, manifest: dict):
     """The first prefix of chunks (0..j, in index order, all done) whose counts settle the
     verdict: (j, "go" | "no-go"), or (None, None). In index order, so where a run stops does
     not depend on which worker finished first (--jobs, backend)."""
-    from dispersion import boundary as range_boundary
-
     rule = manifest["until_decided"]
     poly = range_boundary.polygon(stats.boundary_enu(config.to_dict(inputs.site)))
     k = {s: 0 for s in inputs.vehicle.scenarios}
@@ -882,7 +799,7 @@ def _prefix_decision(inputs: Inputs, samples: Path, manifest: dict):
     for chunk in sorted(manifest["chunks"], key=lambda c: c["index"]):
         if chunk["status"] != "done":
             break
-        for s, v in _chunk_outside(inputs, poly, samples, chunk).items():
+        for s, v in chunk_outside(inputs, poly, samples, chunk).items():
             k[s] += v
         n += chunk["rows"]
         decision = sequential.decide(list(k.values()), [n] * len(k), rule["max_outside"],
@@ -932,10 +849,8 @@ def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, job
                 scheduler, manifest, manifest_path, bar, t0, wall_before):
     """Fly the chunks of ``todo``, recording each in the manifest as it lands; return the indices
     of the chunks that were started more than once (:func:`_note_retries`)."""
-    import joblib
-
     samples = Path(run_dir) / "samples"
-    _clear_attempts(samples)  # markers of a session that was killed count for nothing
+    rundir.clear_attempts(samples)  # markers of a session that was killed count for nothing
     by_index = {c["index"]: c for c in manifest["chunks"]}
     # absolute: a worker of a remote Dask cluster (--scheduler) has a working directory of its own
     where = str(Path(run_dir).resolve())
@@ -951,7 +866,7 @@ def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, job
                      status_counts=info["status_counts"], rocket_steps=info["rocket_steps"],
                      seconds=round(info["seconds"], 3))
         manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
-        _atomic_json(manifest_path, manifest)
+        rundir.write_json(manifest_path, manifest)
         bar.update(info["rows"])
 
     try:
@@ -972,11 +887,9 @@ def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, job
 
 def _fly_in_workers(calls, todo, record, inputs, jobs, backend, scheduler):
     """Fly the chunks of ``todo`` with joblib (loky or Dask), calling ``record`` as each lands."""
-    import joblib
-
     pending = list(todo)
     for round_ in range(1, LOST_RESULT_ROUNDS + 1):
-        context, client = _parallel(jobs, backend, scheduler, shared=[inputs])
+        context, client = parallel(jobs, backend, scheduler, shared=[inputs])
         try:
             with context, warnings.catch_warnings():
                 # joblib says so when a stop cancels the chunks in flight; they are flown on resume
@@ -1013,8 +926,6 @@ def _lost_result(exc: BaseException, backend: str) -> bool:
     chunks are whole on disk or not at all, so the parent can simply submit the ones it has not
     recorded yet. KilledWorker (a chunk that took down several workers) is a real error.
     """
-    import concurrent.futures
-
     return backend == "dask" and isinstance(exc, concurrent.futures.CancelledError)
 
 
@@ -1025,7 +936,7 @@ def _note_retries(samples: Path, chunks: list[dict]) -> list[int]:
     A chunk's content depends on the seed, the sampler and the chunk size alone, so a chunk flown
     again is the same chunk: this is a report, not a repair.
     """
-    counts = attempts(samples)
+    counts = rundir.attempts(samples)
     for chunk in chunks:
         chunk["attempts"] = max(1, counts.get(chunk["index"], 0))
     retried = sorted(c["index"] for c in chunks if c["attempts"] > 1)
@@ -1034,5 +945,5 @@ def _note_retries(samples: Path, chunks: list[dict]) -> list[int]:
         print(f"dispersion: note: chunk{'s' if len(retried) > 1 else ''} {which} "
               f"{'were' if len(retried) > 1 else 'was'} flown again after a worker was lost",
               file=sys.stderr)
-    _clear_attempts(samples)
+    rundir.clear_attempts(samples)
     return retried

@@ -45,7 +45,7 @@ import numpy as np
 
 from dispersion.atmosphere import G0_MPS2
 from dispersion.errors import ConfigError
-from dispersion.wind import WindProfile, speed_from
+from dispersion.wind import WindProfile, load_profile_csv, load_wyoming, speed_from
 
 __all__ = [
     "VARIABLE_NAMES",
@@ -55,6 +55,9 @@ __all__ = [
     "Profile",
     "is_weather_file",
     "parse_time",
+    "WINDOW_HELP",
+    "parse_window",
+    "wind_from_file",
     "format_time",
     "geocentric_radius",
     "geometric_from_geopotential_height",
@@ -360,7 +363,7 @@ def is_weather_file(path) -> bool:
 
 def _netcdf4(path):
     try:
-        import netCDF4
+        import netCDF4  # delayed: the optional weather extra, needed only for .nc files
     except ImportError:
         raise ConfigError(f"{path}: a NetCDF weather file needs the optional netCDF4 library, "
                           f"not installed here: {INSTALL_HINT}") from None
@@ -387,7 +390,7 @@ def _check_complete(ds, path):
     """A NetCDF3 file cut short reads without error in the NetCDF library (the missing values
     come back as zeros, i.e. as the packing's add_offset): scipy's reader maps every
     variable's data at the offset its header gives, and fails when the file ends first."""
-    from scipy.io import netcdf_file
+    from scipy.io import netcdf_file  # delayed: only NetCDF3 files need it
 
     try:
         f = netcdf_file(str(path), "r", mmap=True)
@@ -584,7 +587,7 @@ def _slab(fld, indices):
     """Read a field at the given index lists per role, as an array in canonical order
     (number, time, expver, level, latitude, longitude), absent roles of length 1."""
     key, present = [], []
-    for d, r in zip(fld.dims, fld.roles):
+    for r in fld.roles:
         if r is None:
             key.append(0)
             continue
@@ -810,3 +813,48 @@ def read_profile(path, latitude_deg, longitude_deg, ground_elevation_m, time=Non
     """The :class:`Profile` at one site, instant and member; see :func:`read_profiles`."""
     return read_profiles(path, latitude_deg, longitude_deg, ground_elevation_m,
                          [(time, number)])[0]
+
+
+WINDOW_HELP = "START/END in ISO 8601 UTC, e.g. 2023-10-13T08:00Z/2023-10-13T18:00Z"
+
+
+def parse_window(text, what="--wind-window"):
+    """(start, end) as ISO UTC text from ``START/END`` (or a pair); ConfigError if malformed
+    or reversed."""
+    if isinstance(text, (list, tuple)):
+        parts = list(text)
+    else:
+        parts = str(text).split("/")
+    if len(parts) != 2:
+        raise ConfigError(f"{what}: {text!r} is not a window; expected {WINDOW_HELP}")
+    start, end = (parse_time(p, what) for p in parts)
+    if end < start:
+        raise ConfigError(f"{what}: the window ends ({format_time(end)}) before it "
+                          f"starts ({format_time(start)})")
+    return format_time(start), format_time(end)
+
+
+def wind_from_file(path, ground_elevation_m, *, latitude_deg=None, longitude_deg=None,
+                   time=None):
+    """A wind file: a CSV profile (``.csv``), a NetCDF weather file (``.nc``, or a NetCDF
+    signature; :mod:`dispersion.weather`) or a Wyoming sounding.
+
+    A weather file is read at the site (``latitude_deg``, ``longitude_deg`` [deg]) and the UTC
+    instant ``time`` (ISO text; None for a file with one time step).
+
+    Returns (WindProfile, Sounding, weather Profile or None): the sounding or the weather
+    profile also replaces the atmosphere (both have levels of height, temperature, pressure).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: --wind names no such file")
+    if path.suffix.lower() == ".csv":
+        return load_profile_csv(path), None
+    if is_weather_file(path):
+        if latitude_deg is None or longitude_deg is None:
+            raise ConfigError(f"{path}: a weather file needs the site's latitude and longitude")
+        profile = read_profile(path, latitude_deg, longitude_deg, ground_elevation_m,
+                                       time)
+        return profile.wind_profile(), profile
+    sounding = load_wyoming(path)
+    return sounding.wind_profile(ground_elevation_m), sounding

@@ -17,15 +17,16 @@ are interpolated linearly, which never swings the wind through a long way round.
 from __future__ import annotations
 
 import csv
+import datetime as dt
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.signal import lfilter
 
-from dispersion.atmosphere import geometric_from_geopotential
+from dispersion.atmosphere import Atmosphere, geometric_from_geopotential
 from dispersion.errors import ConfigError
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "Sounding",
     "load_wyoming",
     "draw_turbulence",
+    "WindMember",
 ]
 
 KNOT_MPS = 0.514444  # 1 international knot = 1852 m / 3600 s [m/s]
@@ -575,8 +577,6 @@ def _float_or_none(text):
 
 def _iso_utc(year, month, day, hour, minute=0):
     """``YYYY-MM-DDTHH:MM:SSZ``, or None for an impossible date."""
-    import datetime as dt
-
     try:
         t = dt.datetime(year, month, day, hour, minute, tzinfo=dt.timezone.utc)
     except ValueError:
@@ -686,3 +686,18 @@ def draw_turbulence(rng, n_rockets, altitude_grid_m, std_mps, correlation_length
     for c in range(2):
         out[c], _ = lfilter([gain], [1.0, -phi], noise[c, :, 1:], axis=1, zi=initial[c])
     return out[0], out[1]
+
+
+@dataclass(frozen=True, eq=False)
+class WindMember:
+    """One weather member: a whole profile of wind and air that some rockets fly.
+
+    ``label`` names it in the Parquet column ``wind_member`` and the report (a time, ``time
+    #number`` for an ensemble member, or a file name); ``record`` holds JSON-ready facts for the
+    manifest (a weather file's :meth:`~dispersion.weather.Profile.record`, or the file read).
+    """
+
+    label: str
+    atmosphere: Atmosphere
+    wind: WindProfile
+    record: dict = field(default_factory=dict)

@@ -37,13 +37,13 @@ from pathlib import Path
 
 import numpy as np
 
-from dispersion import weather as weather_mod, wind as wind_mod
+from dispersion import geo, members
+from dispersion import weather as weather_mod
+from dispersion import wind as wind_mod
 
 __all__ = [
     "MAX_STATION_DISTANCE_KM",
-    "EARTH_MEAN_RADIUS_KM",
     "description",
-    "great_circle_km",
     "describe",
     "coverage_warning",
     "print_warnings",
@@ -58,11 +58,6 @@ __all__ = [
 #: different local flow from the pad's. A judgement threshold, not a published limit; a nearer
 #: station can still differ over complex terrain.
 MAX_STATION_DISTANCE_KM = 100.0
-
-#: Mean Earth radius R1 = (2a + b) / 3 of GRS 80 (Moritz, "Geodetic Reference System 1980",
-#: Bull. Geodesique 54, 1980) [km]. The sphere's great-circle distance is within 0.5 % of the
-#: ellipsoid's, plenty for a warning.
-EARTH_MEAN_RADIUS_KM = 6371.0088
 
 #: The profile table reaches this multiple of the apogee [-] ...
 APOGEE_MARGIN = 1.25
@@ -100,30 +95,6 @@ def description(site, wind_file=None, wind_time=None) -> str:
         text += (f"; turbulence {w.turbulence.std_mps:g} m/s, correlation "
                  f"{w.turbulence.correlation_length_m:g} m")
     return text
-
-
-def great_circle_km(lat1_deg, lon1_deg, lat2_deg, lon2_deg):
-    """Great-circle distance on the mean-radius sphere, by the haversine formula.
-
-    Parameters
-    ----------
-    lat1_deg, lon1_deg, lat2_deg, lon2_deg : array_like, shape (N,) or scalar
-        Latitudes (north positive) and longitudes (east positive). [deg]
-
-    Returns
-    -------
-    ndarray, shape (N,)
-        Distance. [km]
-
-    Notes
-    -----
-    d = 2 R asin sqrt(sin^2(dphi/2) + cos phi1 cos phi2 sin^2(dlambda/2)) (Sinnott, "Virtues of
-    the haversine", Sky and Telescope 68, 1984, p. 159), R = :data:`EARTH_MEAN_RADIUS_KM`.
-    """
-    p1, p2 = np.radians(lat1_deg), np.radians(lat2_deg)
-    dp, dl = p2 - p1, np.radians(np.asarray(lon2_deg, float) - np.asarray(lon1_deg, float))
-    a = np.sin(dp / 2) ** 2 + np.cos(p1) * np.cos(p2) * np.sin(dl / 2) ** 2
-    return (2.0 * EARTH_MEAN_RADIUS_KM * np.arcsin(np.sqrt(np.clip(a, 0.0, 1.0))))[()]
 
 
 def _latlon(lat, lon):
@@ -299,23 +270,19 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
              "bottom_agl_m": bottom,
              "profile": _profile(env, _sample_heights(apogee_agl_m, top)), "warnings": []}
     if members_kind is not None:
-        from dispersion import members
-
         block["members"] = members.manifest_block(
             env, members_kind, block["profile"]["height_agl_m"], window=inputs.wind_window,
             nominal=inputs.nominal_member)
-        from dispersion.stats import member_kind_words
-
         sources = ", ".join(Path(x).name for x in block["members"]["sources"])
         count = len(env.members)
         block["description"] = (f"{count} weather member{'s' if count > 1 else ''} ("
-                                f"{member_kind_words(members_kind, count)}) of {sources}, one "
+                                f"{members.member_kind_words(members_kind, count)}) of {sources}, one "
                                 f"per rocket; nominal: {inputs.nominal_member}")
 
     warnings = block["warnings"]
     lat, lon = (station or {}).get("latitude_deg"), (station or {}).get("longitude_deg")
     if _finite(lat) and _finite(lon):
-        d = float(great_circle_km(site.latitude_deg, site.longitude_deg, lat, lon))
+        d = float(geo.great_circle_km(site.latitude_deg, site.longitude_deg, lat, lon))
         if d > MAX_STATION_DISTANCE_KM:
             who = " ".join(str(x) for x in (station["number"], station["id"], station["name"])
                            if x) or "station"

@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 import shapely
 
-from conftest_post import AKSARAY_BOUNDARY, PAD, make_run
 from dispersion import boundary, cli, config, geo, stats
 from dispersion.errors import ConfigError
+
+from conftest_post import AKSARAY_BOUNDARY, PAD, make_run
 
 ROOT = Path(__file__).resolve().parents[1]
 SITE_TEXT = (ROOT / "sites" / "aksaray.toml").read_text()

@@ -27,8 +27,9 @@ import pytest
 
 pytest.importorskip("distributed")
 
+from dispersion import rundir  # noqa: E402
+
 from conftest_post import frame, manifest  # noqa: E402
-from dispersion import stats  # noqa: E402
 
 pytestmark = pytest.mark.dask
 
@@ -188,7 +189,7 @@ def test_a_worker_killed_mid_run_loses_no_chunk(tmp_path):
         pd.testing.assert_frame_equal(frame(ref_dir), frame(run_dir), check_exact=True)
         assert len(m["chunks"]) == CHUNKS
         assert [c["sha256"] for c in m["chunks"]] == [c["sha256"] for c in mref["chunks"]]
-        assert stats.verify_parts(run_dir) == []
+        assert rundir.verify_parts(run_dir) == []
         # no attempt marker and no temporary file of the killed attempt is left
         assert sorted(p.name for p in samples.iterdir()) == \
             [f"part-{k:05d}.parquet" for k in range(CHUNKS)]

@@ -6,8 +6,9 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from conftest_post import make_run
 from dispersion import export, stats
+
+from conftest_post import make_run
 
 NS = {"k": "http://www.opengis.net/kml/2.2"}
 

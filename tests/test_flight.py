@@ -15,7 +15,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from dispersion import aero, atmosphere, config, flight, geo, gravity, wind as wind_mod
+from dispersion import aero, atmosphere, config, flight, geo, gravity
+from dispersion import wind as wind_mod
 from dispersion.flight import SCENARIOS, Environment, Vehicle, fly
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -289,8 +290,8 @@ class PointMassReference:
                 return t, y, math.nan
             if inflation > 0:
                 a0, a1, t0 = area or 0.0, cds, t_open
-                ramp = lambda s, a0=a0, a1=a1, t0=t0: a0 + (a1 - a0) * min(
-                    max((s - t0) / inflation, 0.0), 1.0)
+                ramp = lambda s, a0=a0, a1=a1, t0=t0, dt=inflation: a0 + (a1 - a0) * min(
+                    max((s - t0) / dt, 0.0), 1.0)
                 t, y, landed = self.solve(self.rhs(cds=ramp), t, y, t_open + inflation, ground)
                 if landed:
                     return t, y, t_open

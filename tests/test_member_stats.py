@@ -17,10 +17,12 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from conftest_post import frame, make_run
-from dispersion import cli, report, stats
+from dispersion import cli, report, rundir, stats
 from dispersion.report import figures
 from dispersion.report.text import length
+from dispersion.stats import member_split
+
+from conftest_post import frame, make_run
 
 SPLIT = ("between", "within", "total")
 
@@ -45,11 +47,11 @@ def _add_members(run, label_of, block=None):
     ``manifest["wind"]["members"]``."""
     manifest = json.loads((run / "manifest.json").read_text())
     chunks = {c["file"].rsplit("/", 1)[-1]: c for c in manifest["chunks"]}
-    for path in stats.sample_files(run):
+    for path in rundir.sample_files(run):
         table = pq.read_table(path)
         labels = np.asarray(label_of(table.to_pandas()), dtype=str)
-        pq.write_table(table.append_column(stats.MEMBER_COLUMN, pa.array(labels)), path)
-        chunks[path.name]["sha256"] = stats.file_sha256(path)
+        pq.write_table(table.append_column(rundir.MEMBER_COLUMN, pa.array(labels)), path)
+        chunks[path.name]["sha256"] = rundir.file_sha256(path)
     if block is not None:
         wind = manifest.get("wind") if isinstance(manifest.get("wind"), dict) else {}
         manifest["wind"] = {**wind, "members": block}
@@ -90,9 +92,9 @@ def test_streamed_decomposition_matches_numpy(d):
     labels = labels_all[rng.integers(0, 7, n)]
     offset = {g: rng.normal(0, 50, d) for g in labels_all}
     x = np.array([offset[g] for g in labels]) + rng.normal(0, 20, (n, d)) * rng.uniform(0.5, 2, d) + 1e4
-    acc = stats._MemberMoments(d)
+    acc = member_split.MemberMoments(d)
     for lo, hi in [(0, 1), (1, 700), (700, 701), (701, 2400), (2400, n)]:
-        acc.add(*stats._member_codes(labels[lo:hi]), x[lo:hi] if d > 1 else x[lo:hi, 0])
+        acc.add(*member_split.member_codes(labels[lo:hi]), x[lo:hi] if d > 1 else x[lo:hi, 0])
     dec = stats.member_decomposition(acc.n, acc.mean, acc.m2)
     within, between, total = _numpy_split(x, labels)
     assert dec["n"] == n
@@ -103,12 +105,12 @@ def test_streamed_decomposition_matches_numpy(d):
 
 
 def test_rows_without_a_label_are_left_out():
-    acc = stats._MemberMoments(1)
-    acc.add(*stats._member_codes(np.array(["a", "", "b", "a"])), np.array([1.0, 100.0, 3.0, 2.0]))
+    acc = member_split.MemberMoments(1)
+    acc.add(*member_split.member_codes(np.array(["a", "", "b", "a"])), np.array([1.0, 100.0, 3.0, 2.0]))
     assert acc.labels == ["a", "b"] and acc.n.tolist() == [2, 1]
     assert acc.member_mean("a")[1].tolist() == [1.5] and acc.member_mean("x") == (0, None)
     assert stats.member_decomposition(acc.n, acc.mean, acc.m2)["n"] == 3
-    empty = stats._MemberMoments(2)
+    empty = member_split.MemberMoments(2)
     assert stats.member_decomposition(empty.n, empty.mean, empty.m2) is None
 
 
@@ -116,11 +118,11 @@ def test_largest_separation_of_many_points_uses_the_hull_exactly():
     rng = np.random.default_rng(0)
     p = rng.normal(0, 100, (500, 2))
     brute = np.sqrt(((p[:, None] - p[None]) ** 2).sum(-1)).max()
-    assert stats._max_separation(p) == pytest.approx(brute, rel=1e-12)
+    assert member_split.max_separation(p) == pytest.approx(brute, rel=1e-12)
     t = rng.uniform(-3, 7, 300)  # collinear: no hull
     line = np.column_stack([2 + 3 * t, -1 + 4 * t])
-    assert stats._max_separation(line) == pytest.approx(5 * (t.max() - t.min()), rel=1e-9)
-    assert stats._max_separation(p[:1]) == 0.0
+    assert member_split.max_separation(line) == pytest.approx(5 * (t.max() - t.min()), rel=1e-9)
+    assert member_split.max_separation(p[:1]) == 0.0
 
 
 # ------------------------------------------------------------- summarize on synthetic runs
@@ -216,11 +218,11 @@ def member_run(tmp_path_factory):
 
 def test_rewritten_parts_match_their_recorded_hashes(member_run, tmp_path):
     plain, run, _ = member_run
-    assert stats.verify_parts(run) == []
+    assert rundir.verify_parts(run) == []
     stale = tmp_path / "stale"
     shutil.copytree(run, stale)
     shutil.copy(plain / "manifest.json", stale / "manifest.json")
-    assert len(stats.verify_parts(stale)) == 2  # both parts: bytes changed since written
+    assert len(rundir.verify_parts(stale)) == 2  # both parts: bytes changed since written
 
 
 def test_member_statistics_match_numpy_on_the_same_rows(member_run):
@@ -228,7 +230,7 @@ def test_member_statistics_match_numpy_on_the_same_rows(member_run):
     summary = stats.summarize(run)
     wm = summary["wind_members"]
     f = frame(run)
-    member = f[stats.MEMBER_COLUMN].to_numpy().astype(str)
+    member = f[rundir.MEMBER_COLUMN].to_numpy().astype(str)
     assert wm["count"] == 4 and wm["kind"] == "time" and wm["labels"] == labels
     assert wm["nominal"] == labels[1] and wm["window"] == [labels[0], labels[-1]]
     block = json.loads((run / "manifest.json").read_text())["wind"]["members"]
@@ -348,7 +350,7 @@ def test_each_member_counts_its_landings_outside_the_range(member_run, tmp_path)
     (tight / "manifest.json").write_text(json.dumps(manifest, indent=2))
     summary = stats.summarize(tight)
     f = frame(tight)
-    member = f[stats.MEMBER_COLUMN].to_numpy().astype(str)
+    member = f[rundir.MEMBER_COLUMN].to_numpy().astype(str)
     poly = boundary.polygon(stats.boundary_enu(cfg))
     ok = (f["status"] == "ok").to_numpy()
     worst_seen = 0

@@ -19,9 +19,10 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from conftest_post import err_line, site_file
 from dispersion import cli, config, flight, members, runner
 from dispersion.errors import ConfigError
+
+from conftest_post import err_line, site_file
 
 ROOT = Path(__file__).resolve().parents[1]
 WEATHER = Path(__file__).resolve().parent / "data" / "weather"

@@ -23,8 +23,9 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
+from dispersion import cli, config, rundir, runner, stats
+
 from conftest_post import frame, manifest, parts
-from dispersion import cli, config, runner, stats
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
@@ -149,7 +150,7 @@ def test_run_names_the_rocket_and_site_and_says_when_they_are_the_defaults(tmp_p
 
 def test_disk_full_is_one_line_with_the_resume_command_and_the_run_resumes(tmp_path, capsys,
                                                                             monkeypatch, ref):
-    real = runner._write_part
+    real = rundir.write_part
     calls = []
 
     def full_disk(path, data):
@@ -160,7 +161,7 @@ def test_disk_full_is_one_line_with_the_resume_command_and_the_run_resumes(tmp_p
             raise OSError(28, os.strerror(28), str(path))
         real(path, data)
 
-    monkeypatch.setattr(runner, "_write_part", full_disk)
+    monkeypatch.setattr(rundir, "write_part", full_disk)
     out = tmp_path / "runs"
     capsys.readouterr()
     assert cli.main(["run", *ARGS, "--run-id", "full", "--out", str(out), "--no-report"]) == 1
@@ -176,7 +177,7 @@ def test_disk_full_is_one_line_with_the_resume_command_and_the_run_resumes(tmp_p
     assert sorted(p.name for p in (run / "samples").iterdir()) == ["part-00000.parquet"]
     assert [c["status"] for c in manifest(run)["chunks"]] == ["done", "pending", "pending"]
 
-    monkeypatch.setattr(runner, "_write_part", real)
+    monkeypatch.setattr(rundir, "write_part", real)
     assert resume(run) == 0
     pd.testing.assert_frame_equal(frame(run), frame(ref), check_exact=True)
 
@@ -300,7 +301,7 @@ def test_each_part_is_recorded_with_its_hash_and_rows(ref):
         assert c["file"] == path.name and c["status"] == "done"
         assert c["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
         assert pq.ParquetFile(path).metadata.num_rows == c["rows"]
-    assert stats.verify_parts(ref) == []
+    assert rundir.verify_parts(ref) == []
 
 
 def test_a_deleted_part_is_no_go_naming_it(copy_of, capsys):
@@ -353,13 +354,13 @@ def test_an_extra_part_or_wrong_rows_are_found_and_old_runs_without_hashes_pass(
     for c in m["chunks"]:  # a run written before hashes were recorded
         del c["sha256"]
     (run / "manifest.json").write_text(json.dumps(m))
-    assert stats.verify_parts(run) == []
+    assert rundir.verify_parts(run) == []
     assert cli.main(["check", str(run), "--max-outside", "0.5"]) == 0
     capsys.readouterr()
 
     stray = run / "samples" / "part-00007.parquet"
     shutil.copyfile(run / "samples" / "part-00000.parquet", stray)
-    assert stats.verify_parts(run) == [(stray, "not a part of this run (no chunk of the "
+    assert rundir.verify_parts(run) == [(stray, "not a part of this run (no chunk of the "
                                                "manifest)")]
     assert cli.main(["stats", str(run)]) == 2
     assert f"move the stray part out of {run / 'samples'}" in capsys.readouterr().err
@@ -367,7 +368,7 @@ def test_an_extra_part_or_wrong_rows_are_found_and_old_runs_without_hashes_pass(
 
     part = run / "samples" / "part-00002.parquet"
     pq.write_table(pq.read_table(part).slice(0, 5), part)
-    assert stats.verify_parts(run) == [(part, "5 rows, the manifest has 20")]
+    assert rundir.verify_parts(run) == [(part, "5 rows, the manifest has 20")]
     assert cli.main(["check", str(run), "--max-outside", "0.5"]) == 3
     assert "5 rows, the manifest has 20" in capsys.readouterr().out
 
@@ -386,7 +387,7 @@ def test_stats_on_an_unreadable_part_without_a_hash_is_one_line(copy_of, capsys)
     pages = len(data) - footer
     data[4:pages] = bytes(pages - 4)  # the column chunks zeroed, the footer intact
     part.write_bytes(bytes(data))
-    assert stats.verify_parts(run) == []  # the footer still reads
+    assert rundir.verify_parts(run) == []  # the footer still reads
     assert cli.main(["stats", str(run)]) == 2
     lines = error_lines(capsys.readouterr().err)
     assert len(lines) == 1 and lines[0].startswith(f"dispersion: error: {part}: unreadable Parquet")

@@ -16,9 +16,10 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from conftest_post import make_run
 from dispersion import motor as _motor
 from dispersion import report, stats
+
+from conftest_post import make_run
 
 IMG = re.compile(r'<img src="data:image/png;base64,([A-Za-z0-9+/=]+)" alt="[^"]*" id="fig-([a-z_]+)">')
 
@@ -244,8 +245,9 @@ def test_chromium_renders(full_report, tmp_path):
 def test_a_scenario_with_failed_descents_says_so(tmp_path):
     import numpy as np
 
-    from conftest_post import make_run
     from dispersion import report, stats
+
+    from conftest_post import make_run
 
     n = 300
     ballistic = np.array(["ok"] * n, dtype=object)

@@ -23,8 +23,9 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 import pytest
 
-from conftest_post import frame, manifest, parts
 from dispersion import __version__, cli, config, runner
+
+from conftest_post import frame, manifest, parts
 
 ROOT = Path(__file__).resolve().parents[1]
 

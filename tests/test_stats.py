@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
+from dispersion import rundir, stats
+
 from conftest_post import gaussian_cloud, make_run
-from dispersion import stats
 
 P = (0.5, 0.9, 0.95, 0.99)
 
@@ -406,7 +407,7 @@ def test_result_independent_of_batching(tmp_path, monkeypatch):
     # Many small batches (the out-of-memory path) give the same numbers as one batch per file.
     run = make_run(tmp_path, n=5000, seed=9, chunk_size=1700)
     ref = stats.summarize(run)
-    monkeypatch.setattr(stats, "_BATCH_ROWS", 333)
+    monkeypatch.setattr(rundir, "BATCH_ROWS", 333)
     small = stats.summarize(run)
     a, b = ref["landing"]["main"], small["landing"]["main"]
     np.testing.assert_allclose(a["covariance_m2"], b["covariance_m2"], rtol=1e-10)

@@ -6,8 +6,9 @@ import json
 
 import pandas as pd
 
-from conftest_post import frame
 from dispersion import cli, config, stats
+
+from conftest_post import frame
 
 OLD_BOUNDARY = "boundary_deg = [[38.46, 33.62], [38.46, 33.80], [38.33, 33.80], [38.33, 33.62]]"
 

@@ -16,9 +16,10 @@ import netCDF4
 import numpy as np
 import pytest
 
-from conftest_post import CALM, PONTE_DE_SOR, err_line, site_file
 from dispersion import atmosphere, cli, config, runner, weather, windinfo
 from dispersion.errors import ConfigError
+
+from conftest_post import CALM, PONTE_DE_SOR, err_line, site_file
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data" / "weather"

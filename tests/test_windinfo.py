@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dispersion import cli, runner, windinfo
+from dispersion import cli, geo, runner, windinfo
 from dispersion.atmosphere import geometric_from_geopotential
 from dispersion.flight.forces import PointMassForces
 from dispersion.wind import KNOT_MPS, components_from, load_profile_csv, load_wyoming
@@ -179,7 +179,7 @@ def test_ankara_sounding_at_spaceport_america_warns_with_distance():
     expected = haversine_km(*ANKARA, 32.990254, -106.974998)
     assert 10_800 < expected < 11_000
     assert km == pytest.approx(expected, abs=1.0)
-    assert windinfo.great_circle_km(*ANKARA, 32.990254, -106.974998) == pytest.approx(expected)
+    assert geo.great_circle_km(*ANKARA, 32.990254, -106.974998) == pytest.approx(expected)
 
 
 def test_near_station_and_normal_profile_give_no_warning(tmp_path):

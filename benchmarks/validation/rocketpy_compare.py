@@ -94,9 +94,8 @@ try:
     import rocketpy
     from rocketpy import Environment as RpyEnvironment
     from rocketpy import Flight as RpyFlight
-    from rocketpy import PointMassMotor, PointMassRocket
+    from rocketpy import PointMassMotor, PointMassRocket, SolidMotor
     from rocketpy import Rocket as RpyRocket
-    from rocketpy import SolidMotor
 except ImportError as exc:  # pragma: no cover - depends on the interpreter
     rocketpy = None
     _IMPORT_ERROR = exc
@@ -741,7 +740,7 @@ def print_detail(entry):
     print(head)
     print("-" * len(head))
     for label, k, kind in ROWS:
-        def diff(x, ref):
+        def diff(x, ref, kind=kind):
             return f"{_pct(x, ref):+.2f}%" if kind == "rel" else f"{x - ref:+.2f}"
 
         digits = 3 if "mach" in k or "time" in k else 2

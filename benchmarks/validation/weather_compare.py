@@ -227,8 +227,8 @@ def main(argv=None):
     ap.add_argument("--json", help="write the numbers to this file")
     args = ap.parse_args(argv)
     try:
-        import rocketpy  # noqa: F401
         import netCDF4  # noqa: F401
+        import rocketpy  # noqa: F401
     except ImportError as exc:
         print(f"weather_compare: needs RocketPy 1.13 and netCDF4 ({exc}); see the README's "
               f"'How to run it'", file=sys.stderr)

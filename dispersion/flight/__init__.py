@@ -10,23 +10,52 @@ Laid out so that each piece has one job and imports only from those above it:
 - :mod:`.engine`: the loop (:class:`Flight`, :func:`fly`) and the output columns.
 """
 
-from dispersion.flight.engine import (MAX_BATCH, OUTPUT_COLUMNS, OUTPUT_UNITS, Flight,
-                                      FlightResult, fly)
+from dispersion.flight.engine import (
+    MAX_BATCH,
+    OUTPUT_COLUMNS,
+    OUTPUT_UNITS,
+    Flight,
+    FlightResult,
+    fly,
+)
 from dispersion.flight.forces import PointMassForces
-from dispersion.flight.state import (BOOST, COAST, DESCENT, DONE, INVALID_INPUT, MAX_TIME,
-                                     NO_LIFTOFF, NONFINITE, OK, PHASE_NAMES, RAIL, SCENARIOS,
-                                     STATUS_NAMES, Rows)
-from dispersion.flight.stepper import (DEFAULT_SCHEDULE, RK4, RK38, ButcherTableau,
-                                       StepSchedule, rk_step)
-from dispersion.flight.vehicle import (Chute, Environment, Vehicle, WindMember,
-                                       nominal_parameters, site_atmosphere, wind_from_file)
+from dispersion.flight.state import (
+    BOOST,
+    COAST,
+    DESCENT,
+    DONE,
+    INVALID_INPUT,
+    MAX_TIME,
+    NO_LIFTOFF,
+    NONFINITE,
+    OK,
+    PHASE_NAMES,
+    RAIL,
+    SCENARIOS,
+    STATUS_NAMES,
+    Rows,
+)
+from dispersion.flight.stepper import (
+    DEFAULT_SCHEDULE,
+    RK4,
+    RK38,
+    ButcherTableau,
+    StepSchedule,
+    rk_step,
+)
+from dispersion.flight.vehicle import (
+    Chute,
+    Environment,
+    Vehicle,
+    nominal_parameters,
+    site_atmosphere,
+)
 
 __all__ = [
     "BOOST", "COAST", "DESCENT", "DONE", "INVALID_INPUT", "MAX_TIME", "NO_LIFTOFF",
     "NONFINITE", "OK", "PHASE_NAMES", "RAIL", "SCENARIOS", "STATUS_NAMES", "Rows",
     "DEFAULT_SCHEDULE", "RK4", "RK38", "ButcherTableau", "StepSchedule", "rk_step",
-    "Chute", "Environment", "Vehicle", "WindMember", "nominal_parameters", "site_atmosphere",
-    "wind_from_file",
+    "Chute", "Environment", "Vehicle", "nominal_parameters", "site_atmosphere",
     "PointMassForces", "MAX_BATCH", "OUTPUT_COLUMNS", "OUTPUT_UNITS", "Flight", "FlightResult",
     "fly",
 ]

@@ -38,9 +38,23 @@ import numpy as np
 
 from dispersion.flight.events import event_functions, event_rates, hermite_root, time_events
 from dispersion.flight.forces import AttitudeForces, PointMassForces
-from dispersion.flight.state import (BOOST, COAST, DESCENT, DONE, INVALID_INPUT, MAX_TIME,
-                                     NO_LIFTOFF, NONFINITE, NOT_FLOWN, OK, RAIL, SCENARIOS,
-                                     STATUS_NAMES, TERMINAL, Rows)
+from dispersion.flight.state import (
+    BOOST,
+    COAST,
+    DESCENT,
+    DONE,
+    INVALID_INPUT,
+    MAX_TIME,
+    NO_LIFTOFF,
+    NONFINITE,
+    NOT_FLOWN,
+    OK,
+    RAIL,
+    SCENARIOS,
+    STATUS_NAMES,
+    TERMINAL,
+    Rows,
+)
 from dispersion.flight.stepper import DEFAULT_SCHEDULE, StepSchedule, rk_step
 from dispersion.flight.terminal import TerminalDescent
 from dispersion.flight.vehicle import Environment, Vehicle, full_parameters
@@ -176,7 +190,7 @@ class Flight:
         tol = np.radians(tol_deg)
         rate, vair = ex["rate"], ex["vair"]
         w = np.sqrt(np.sum(rows.y[9:12] ** 2, axis=0))
-        g = self.forces._gravity[2]
+        g = self.forces.gravity_poly[2]
         return ((rate > 0) & (a["t"] >= a["t_burn"]) & (ex["alpha"] < tol_deg)
                 & (w < tol * rate) & (g < tol * rate * vair))
 

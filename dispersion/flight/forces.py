@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 
-from dispersion import aero, gravity, wind as wind_mod
+from dispersion import aero, gravity
+from dispersion import wind as wind_mod
 from dispersion.arrays import clip
 from dispersion.flight.state import DONE, RAIL, Rows
-
 
 _MEMBER_ARRAYS: dict = {}
 
@@ -61,7 +61,7 @@ class PointMassForces:
             self._turb = [x.ravel() for x in (te, slopes[0], tn, slopes[1])]
             self._turb_k = k
         self._lat = math.radians(env.latitude_deg)
-        self._coriolis = env.coriolis
+        self.coriolis = env.coriolis  # public: the terminal descent applies it too
         # one contiguous value and slope array per quantity: `take` on 1-D arrays is the
         # cheapest gather numpy has (5x a 2-D fancy index here)
         # Looked up: density, speed of sound, wind east, wind north, and the viscosity only for
@@ -83,7 +83,8 @@ class PointMassForces:
                            for r in rows]
         h3 = np.array([0.0, 0.5, 1.0]) * env.grid_top_m
         g3 = np.interp(h3, env.grid(), env.table[3])
-        self._gravity = np.polyfit(h3, g3, 2)  # [C, B, A]: g = A + h (B + C h)
+        # public: the terminal descent and the engine evaluate gravity with these coefficients
+        self.gravity_poly = np.polyfit(h3, g3, 2)  # [C, B, A]: g = A + h (B + C h) [m/s^2]
 
     def lookup(self, up, member=None):
         """Environment at heights ``up`` [m]: rho, a, wind_e, wind_n (and mu, if needed);
@@ -178,9 +179,9 @@ class PointMassForces:
     def _gravity_coriolis_rail(self, ax, ay, az, y, a, on_rail):
         """Adds gravity and Coriolis to an acceleration and applies the rail constraint."""
         v = y[3:6]
-        c2, c1, c0 = self._gravity
+        c2, c1, c0 = self.gravity_poly
         az = az - (c0 + y[2] * (c1 + c2 * y[2]))
-        if self._coriolis:
+        if self.coriolis:
             ce, cn, cu = gravity.coriolis_enu(self._lat, v[0], v[1], v[2])
             ax, ay, az = ax + ce, ay + cn, az + cu
         if on_rail.any():

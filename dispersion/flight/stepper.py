@@ -11,7 +11,6 @@ import dataclasses
 from dataclasses import dataclass
 
 
-
 @dataclass(frozen=True)
 class ButcherTableau:
     """An explicit Runge-Kutta method: nodes ``c``, matrix ``a`` (strictly lower), weights ``b``."""

@@ -40,7 +40,8 @@ import math
 
 import numpy as np
 
-from dispersion import gravity, wind as wind_mod
+from dispersion import gravity
+from dispersion import wind as wind_mod
 from dispersion.arrays import clip
 
 #: Heights [m] near the ground that are always cell boundaries: the steep power-law wind of the
@@ -77,7 +78,7 @@ class TerminalDescent:
             dh, tables, grid = env.grid_step_m, env.table[None], env.grid()
         nh = min(int(math.ceil(top_m / dh)) + 2, tables.shape[2])
         h = grid[:nh]
-        c2, c1, c0 = forces._gravity
+        c2, c1, c0 = forces.gravity_poly
         g = c0 + h * (c1 + c2 * h)
         rho, we, wn = tables[:, 0, :nh], tables[:, 4, :nh], tables[:, 5, :nh]
         q = np.sqrt(rho / g)
@@ -123,7 +124,7 @@ class TerminalDescent:
 
     def _sink(self, up, rho, kk, g_eff, a):
         """Quasi-steady sink rate u(h) [m/s], its g_eff-to-g factor, and g at ``up``."""
-        c2, c1, c0 = self.forces._gravity
+        c2, c1, c0 = self.forces.gravity_poly
         g = c0 + up * (c1 + c2 * up)
         vt2 = g_eff / kk
         # d ln v_t / dh from the table's density slope and gravity's quadratic
@@ -155,9 +156,9 @@ class TerminalDescent:
         return -y[5] - u
 
     def _g_eff(self, up, v_east):
-        c2, c1, c0 = self.forces._gravity
+        c2, c1, c0 = self.forces.gravity_poly
         g = c0 + up * (c1 + c2 * up)
-        if self.forces._coriolis:  # the Coriolis acceleration's upward part, 2 w v_e cos(lat)
+        if self.forces.coriolis:  # the Coriolis acceleration's upward part, 2 w v_e cos(lat)
             g = g - 2.0 * gravity.EARTH_ROTATION_RAD_S * math.cos(self._lat) * v_east
         return g
 
@@ -195,7 +196,7 @@ class TerminalDescent:
             inv_ds = np.where(ds > 0, 1.0 / ds, 0.0)
         # horizontal velocity: dv/ds = mu (f - v), f = w + a_c / lambda linear in s over the
         # cell, the Coriolis acceleration a_c held at its value at the cell's start
-        if self.forces._coriolis:
+        if self.forces.coriolis:
             ce, cn, _ = gravity.coriolis_enu(self._lat, ve0, vn0, -u0)
         else:
             ce = cn = 0.0

@@ -8,11 +8,12 @@ from __future__ import annotations
 import hashlib
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from dispersion import aero, atmosphere, gravity, motor as motor_mod, weather, wind as wind_mod
+from dispersion import aero, atmosphere, gravity, weather
+from dispersion import motor as motor_mod
+from dispersion import wind as wind_mod
 from dispersion.config import ROCKET_UNCERTAIN, SITE_UNCERTAIN, RocketConfig, SiteConfig
 from dispersion.errors import ConfigError
 
@@ -177,7 +178,7 @@ def _stability_inputs(cfg: RocketConfig, motor: motor_mod.Motor):
                     tail_position_m=math.nan if t.position_m is None else t.position_m)))
             stability = StabilityModel.barrowman(geometry)
         except ValueError as exc:
-            raise ConfigError(f"{cfg.path}: [rocket] geometry for the attitude model: {exc}")
+            raise ConfigError(f"{cfg.path}: [rocket] geometry for the attitude model: {exc}") from None
         if given is not None and (given.cp_m is not None or given.cn_alpha is not None):
             # one of the two given: scale or move the Barrowman values
             s0, s1, s2 = stability.s0, stability.s1, stability.s2
@@ -206,21 +207,6 @@ def _stability_inputs(cfg: RocketConfig, motor: motor_mod.Motor):
     mass_model = MassModel(cfg.mass.cg_m, cfg.mass.pitch_inertia_kgm2, nozzle - cg_from_nozzle,
                            diameter**2 / 16.0 + length**2 / 12.0, nozzle)
     return stability, mass_model
-
-
-@dataclass(frozen=True, eq=False)
-class WindMember:
-    """One weather member: a whole profile of wind and air that some rockets fly.
-
-    ``label`` names it in the Parquet column ``wind_member`` and the report (a time, ``time
-    #number`` for an ensemble member, or a file name); ``record`` holds JSON-ready facts for the
-    manifest (a weather file's :meth:`~dispersion.weather.Profile.record`, or the file read).
-    """
-
-    label: str
-    atmosphere: atmosphere.Atmosphere
-    wind: wind_mod.WindProfile
-    record: dict = field(default_factory=dict)
 
 
 #: Spacings the member tables may take [m], coarsest first (see Environment.member_step_m)
@@ -343,7 +329,7 @@ class Environment:
         ``members``: (tuple of WindMember, nominal WindMember) for a run drawing weather members
         (:mod:`dispersion.members`); the nominal member's wind and air are the environment's
         own, and the wind file and time are not read again here."""
-        atmos_cfg, wind_cfg = site.atmosphere, site.wind
+        wind_cfg = site.wind
         reanalysis = wind_file is None and wind_cfg.model == "reanalysis"
         if wind_time is not None and not reanalysis and members is None and (
                 wind_file is None or not weather.is_weather_file(wind_file)):
@@ -353,7 +339,7 @@ class Environment:
         if members is not None:
             wind, atmos = members[1].wind, members[1].atmosphere
         elif wind_file is not None or reanalysis:
-            wind, override = wind_from_file(
+            wind, override = weather.wind_from_file(
                 wind_file if wind_file is not None else wind_cfg.file, site.elevation_m,
                 latitude_deg=site.latitude_deg, longitude_deg=site.longitude_deg,
                 time=wind_time if (wind_time is not None or not reanalysis) else wind_cfg.time)
@@ -397,32 +383,6 @@ def site_atmosphere(site: SiteConfig):
         return sounding, atmosphere.Atmosphere.from_sounding(sounding, site.elevation_m)
     return None, atmosphere.Atmosphere.standard(site.elevation_m, cfg.ground_temperature_k,
                                                 cfg.ground_pressure_pa)
-
-
-def wind_from_file(path, ground_elevation_m, *, latitude_deg=None, longitude_deg=None,
-                   time=None):
-    """A wind file: a CSV profile (``.csv``), a NetCDF weather file (``.nc``, or a NetCDF
-    signature; :mod:`dispersion.weather`) or a Wyoming sounding.
-
-    A weather file is read at the site (``latitude_deg``, ``longitude_deg`` [deg]) and the UTC
-    instant ``time`` (ISO text; None for a file with one time step).
-
-    Returns (WindProfile, Sounding, weather Profile or None): the sounding or the weather
-    profile also replaces the atmosphere (both have levels of height, temperature, pressure).
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: --wind names no such file")
-    if path.suffix.lower() == ".csv":
-        return wind_mod.load_profile_csv(path), None
-    if weather.is_weather_file(path):
-        if latitude_deg is None or longitude_deg is None:
-            raise ConfigError(f"{path}: a weather file needs the site's latitude and longitude")
-        profile = weather.read_profile(path, latitude_deg, longitude_deg, ground_elevation_m,
-                                       time)
-        return profile.wind_profile(), profile
-    sounding = wind_mod.load_wyoming(path)
-    return sounding.wind_profile(ground_elevation_m), sounding
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,0 +1,427 @@
+"""The run's summary (``summary.json``, SPEC 3.4): a composition of the clouds, the bounds and
+the members' split, streamed over the run's parts; and ``dispersion check``.
+
+:func:`summarize` reads the run's Parquet parts file by file and batch by batch, reading only
+the columns it needs, so a run larger than memory works: means and covariances are accumulated
+by the pairwise update of Chan, Golub & LeVeque (1979), then a second pass computes each
+rocket's Mahalanobis distance. What is held in memory is at most a few floats per rocket
+(apogee altitude, distance from the pad, Mahalanobis distance per cloud; for the rank
+correlations one input column at a time).
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+from scipy import stats as _sps
+
+from dispersion import boundary as range_boundary
+from dispersion import rundir, sequential, windinfo
+from dispersion.flight import SCENARIOS
+from dispersion.rundir import MEMBER_COLUMN
+from dispersion.stats.bounds import clopper_pearson_upper, verdict
+from dispersion.stats.clouds import (
+    boundary_enu,
+    boundary_margins,
+    cloud_columns,
+    ellipse_block,
+    mahalanobis2,
+    ok_points,
+    principal_axes,
+)
+from dispersion.stats.member_split import MemberMoments, member_codes, members_summary
+from dispersion.stats.moments import Moments, moment_stats, quantiles, spearman
+
+__all__ = ["SUMMARY_VERSION", "EXTRA_OUTPUTS", "summarize", "write_summary", "read_summary",
+           "check"]
+
+
+SUMMARY_VERSION = 1
+
+
+#: Streamed (mean/std/min/max) outputs reported besides apogee (percentiles would need them in
+#: memory)
+EXTRA_OUTPUTS = (
+    "rail_exit_speed_mps",
+    "rail_exit_time_s",
+    "burnout_time_s",
+    "burnout_altitude_m",
+    "max_speed_mps",
+    "max_mach",
+    "max_accel_mps2",
+    "max_q_pa",
+    "apogee_time_s",
+) + tuple(f"landing_{s}_{q}" for s in SCENARIOS for q in ("time_s", "speed_mps"))
+
+
+def summarize(run_dir):
+    """Statistics of a run, in the ``summary.json`` shape of SPEC 3.4 (plus additions).
+
+    Parameters
+    ----------
+    run_dir : path-like
+        Run directory with ``manifest.json`` and ``samples/part-*.parquet``.
+
+    Returns
+    -------
+    dict
+        JSON-ready (no NaN: undefined values are None). Keys: run_id, samples, rows, status_counts,
+        apogee_altitude_m, landing {main, drogue, ballistic}, apogee_position, main_deploy,
+        outputs (streamed mean/std/min/max of other outputs), sensitivity (Spearman rho of each
+        perturbed input against apogee altitude and each scenario's landing distance from the pad),
+        range (boundary in use), scenarios, rocket/site names, nominal, notes; and, only when
+        the parts have a ``wind_member`` column (a run flying weather members), wind_members:
+
+        - ``count``, ``kind`` ("time", "number" or "file"), ``labels``, ``nominal``, ``window``,
+          ``envelope``: copied from ``manifest["wind"]["members"]`` (None where it lacks them);
+        - ``rockets_per_member``: {label: rows of any status};
+        - ``apogee_altitude_m``: over the ok apogees, ``n``, ``between_std_m`` (std of the
+          per-member means, each weighted by its count), ``within_std_m`` (pooled std within
+          the members), ``total_std_m`` and ``between_fraction`` (between / total variance);
+        - ``landing`` {flown scenario: ...}: over the landings the scenario's ellipses use, the
+          same split of the 2-D spread by covariance traces, ``between_rms_m``,
+          ``within_rms_m``, ``total_rms_m`` (rms radii [m]) and ``between_fraction``; the 1-sigma
+          ellipse of the member means, ``between_semi_major_m``, ``between_semi_minor_m``,
+          ``between_orientation_deg`` (principal axes of the between covariance);
+          ``member_separation_m`` (largest distance between two member means); ``members``, a
+          list of {label, n, mean_east_m, mean_north_m} in the order of ``labels``, with a range
+          boundary also ``outside_count`` and ``outside_upper_95`` (that member's ok landings
+          outside, Clopper-Pearson 95 % upper bound); ``worst_member`` {label, n,
+          outside_count, probability, upper_95}, the member of the highest bound (None without
+          a boundary). Each bound holds for its member alone: the largest of M bounds is not
+          a 95 % bound on the worst member (no correction for choosing it), so it is a guide to
+          the hours or members to avoid, not a verdict;
+        - ``method``, ``notes``.
+
+        All moments are population (ddof 0) ones, so that total = within + between exactly
+        (:func:`member_decomposition`); ``total_std_m`` is therefore sqrt((n - 1) / n) times
+        ``apogee_altitude_m.std``. Memory is O(members), the moments streamed per member.
+    """
+    run_dir = Path(run_dir)
+    manifest = rundir.load_manifest(run_dir)
+    site_cfg = (manifest.get("site") or {}).get("config") or {}
+    bnd = boundary_enu(site_cfg)
+    bpoly = range_boundary.polygon(bnd) if bnd is not None else None
+    flown = _Pass1(run_dir, bpoly)
+    blocks = {name: ellipse_block(flown.moments[name], d2, site_cfg)
+              for name, d2 in _mahalanobis_pass(run_dir, flown.moments).items()}
+    recorded = manifest.get("scenarios")
+    scenarios = (list(recorded) if recorded
+                 else [s for s in SCENARIOS if flown.moments[f"landing_{s}"].n])
+    landing = {s: _landing_block(s, blocks[f"landing_{s}"], flown, s in scenarios, bpoly)
+               for s in SCENARIOS}
+    rule = manifest.get("until_decided")
+    if rule:
+        _anytime_bounds(landing, scenarios, flown.rows, rule)
+    summary = {
+        "summary_version": SUMMARY_VERSION,
+        "run_id": manifest.get("run_id"),
+        "samples": manifest.get("samples") if manifest.get("samples") is not None else flown.rows,
+        "rows": flown.rows,
+        "status_counts": _ok_first(flown.status_counts),
+        "apogee_altitude_m": quantiles(flown.apogee),
+        "landing": landing,
+        "apogee_position": blocks["apogee"],
+        "main_deploy": blocks["main_deploy"],
+        "outputs": {c: moment_stats(flown.extra[c]) for c in EXTRA_OUTPUTS
+                    if not c.startswith("landing_")},
+        "sensitivity": _sensitivity(run_dir, manifest, flown, landing),
+        "range": {
+            "boundary": bnd is not None,
+            "boundary_deg": site_cfg.get("boundary_deg") if bnd is not None else None,
+            "method": "point in closed polygon (shapely/GEOS) on the pad's ENU tangent plane",
+        },
+        "scenarios": scenarios,
+        **_names(manifest, site_cfg),
+        "nominal": manifest.get("nominal"),
+        "notes": _notes(manifest, flown, bnd is not None),
+        "warnings": _run_warnings(manifest, flown.apogee),
+        "until_decided": manifest.get("until_decided"),
+    }
+    if flown.with_members:
+        wind_block = manifest.get("wind") if isinstance(manifest.get("wind"), dict) else {}
+        summary["wind_members"] = members_summary(
+            wind_block.get("members"), flown.member_rows, flown.member_apogee,
+            flown.member_landing, scenarios, flown.member_outside if bnd is not None else None)
+    return rundir.json_clean(summary)
+
+
+def _cat(parts, dtype=float):
+    return np.concatenate(parts) if parts else np.zeros(0, dtype=dtype)
+
+
+def _ok_first(counts):
+    """Status counts with ``ok`` first, then the others by name."""
+    return dict(sorted(counts.items(), key=lambda kv: (kv[0] != "ok", kv[0])))
+
+
+class _Pass1:
+    """The first pass over a run's parts: counts, streamed moments of every cloud and output,
+    the values kept per rocket (apogee, each scenario's distance from the pad, and where they
+    are), the landings outside the boundary ``bpoly`` (None: no boundary), and with weather
+    members the same per member."""
+
+    def __init__(self, run_dir, bpoly):
+        self.clouds = cloud_columns()
+        cols = (["status", "apogee_altitude_m"] + [f"landing_{s}_status" for s in SCENARIOS]
+                + [c for pair in self.clouds.values() for c in pair])
+        cols += [c for c in EXTRA_OUTPUTS if c not in cols]
+        self.with_members = rundir.parts_have(run_dir, MEMBER_COLUMN)
+        if self.with_members:
+            cols.append(MEMBER_COLUMN)
+        self.bpoly = bpoly
+        self.member_rows = {}
+        self.member_apogee = MemberMoments(1)
+        self.member_landing = {s: MemberMoments(2) for s in SCENARIOS}
+        self.member_outside = {s: {} for s in SCENARIOS}  # ok landings outside, per member
+        self.status_counts = {}
+        self.scenario_status = {s: {} for s in SCENARIOS}
+        self.rows = 0
+        self.moments = {name: Moments(2) for name in self.clouds}
+        self.extra = {c: Moments(1) for c in EXTRA_OUTPUTS}
+        self.outside = {s: 0 for s in SCENARIOS}
+        ok_masks, apogee_vals, apogee_mask = [], [], []
+        dist_vals = {s: [] for s in SCENARIOS}
+        dist_mask = {s: [] for s in SCENARIOS}
+        for b in rundir.iter_batches(run_dir, cols):
+            ok, (a, m) = self._add(b, dist_vals, dist_mask)
+            ok_masks.append(ok)
+            apogee_vals.append(a)
+            apogee_mask.append(m)
+        for counts in self.scenario_status.values():
+            counts.pop("", None)  # runs written before per-scenario status
+        self.ok = _cat(ok_masks, bool)
+        self.apogee = _cat(apogee_vals)
+        self.apogee_mask = _cat(apogee_mask, bool)
+        self.dists = {s: _cat(dist_vals[s]) for s in SCENARIOS}
+        self.dist_mask = {s: _cat(dist_mask[s], bool) for s in SCENARIOS}
+
+    def _add(self, b, dist_vals, dist_mask):
+        """One batch; returns its ok mask and (ok apogees, where they are)."""
+        st = b["status"]
+        self.rows += st.size
+        _tally(self.status_counts, st)
+        for s in SCENARIOS:
+            _tally(self.scenario_status[s], b[f"landing_{s}_status"])
+        member = b.get(MEMBER_COLUMN)
+        if member is not None:
+            names, codes = member_codes(member)
+            for name, k in zip(names, np.bincount(codes, minlength=len(names)).tolist()):
+                self.member_rows[name] = self.member_rows.get(name, 0) + k
+        ok = st == "ok"
+        a = b["apogee_altitude_m"]
+        m_apogee = ok & np.isfinite(a)
+        if member is not None:
+            self.member_apogee.add(names, codes[m_apogee], a[m_apogee])
+        for name, (ce, cn) in self.clouds.items():
+            e, n = b[ce], b[cn]
+            m = ok_points(b, ce, cn)
+            points = np.column_stack([e[m], n[m]])
+            self.moments[name].add(points)
+            if not name.startswith("landing_"):
+                continue
+            s = name[len("landing_"):]
+            dist_vals[s].append(np.hypot(e[m], n[m]))
+            dist_mask[s].append(m)
+            if member is not None:
+                self.member_landing[s].add(names, codes[m], points)
+            if self.bpoly is not None:
+                out = ~range_boundary.contains(self.bpoly, e[m], n[m])
+                self.outside[s] += int(np.count_nonzero(out))
+                if member is not None:
+                    per = np.bincount(codes[m], weights=out, minlength=len(names))
+                    tally = self.member_outside[s]
+                    for label, k in zip(names, per.tolist()):
+                        tally[label] = tally.get(label, 0) + int(k)
+        for c in EXTRA_OUTPUTS:
+            v = b[c]
+            self.extra[c].add(v[ok & np.isfinite(v)])
+        return ok, (a[m_apogee], m_apogee)
+
+
+def _mahalanobis_pass(run_dir, moments):
+    """The second pass: every point's squared Mahalanobis distance from its cloud's final mean
+    and covariance. Returns {cloud: d2 (n,)} for every cloud (empty for a cloud without
+    points)."""
+    clouds = cloud_columns()
+    axes = {}
+    for name, mo in moments.items():
+        if mo.n:
+            lam, vec = principal_axes(mo.cov())
+            axes[name] = (mo.mean.copy(), lam, vec)
+    d2 = {name: [] for name in axes}
+    if axes:
+        cols = (["status"] + [f"landing_{s}_status" for s in SCENARIOS]
+                + [c for name in axes for c in clouds[name]])
+        for b in rundir.iter_batches(run_dir, cols):
+            for name, (mean, lam, vec) in axes.items():
+                ce, cn = clouds[name]
+                e, n = b[ce], b[cn]
+                m = ok_points(b, ce, cn)
+                d2[name].append(mahalanobis2(e[m], n[m], mean, lam, vec))
+    return {name: _cat(d2.get(name, [])) for name in moments}
+
+
+def _landing_block(s, block, flown, available, bpoly):
+    """``summary["landing"][s]``: the cloud's ellipses with the scenario's status counts,
+    distances from the pad, margins to the boundary, outside-range count and bound, and the
+    landing time and speed."""
+    blk = dict(block)
+    blk["available"] = available
+    if flown.scenario_status[s]:
+        blk["status_counts"] = _ok_first(flown.scenario_status[s])
+    n = blk["n"]
+    d = flown.dists[s]
+    if n:
+        q = np.percentile(d, [50, 95, 99])
+        blk["distance_from_pad_m"] = {"p50": float(q[0]), "p95": float(q[1]),
+                                      "p99": float(q[2]), "max": float(d.max()),
+                                      "mean": float(d.mean())}
+    else:
+        blk["distance_from_pad_m"] = None
+        blk["note"] = ("no ok rocket has a landing in this scenario" if available
+                       else "scenario not flown by this rocket")
+    blk["boundary_margin_m"] = boundary_margins(bpoly, blk) if bpoly is not None else None
+    if bpoly is None or n == 0:
+        blk["outside_range"] = None
+    else:
+        k = flown.outside[s]
+        blk["outside_range"] = {"count": k, "n": n, "probability": k / n,
+                                "upper_95": clopper_pearson_upper(k, n)}
+    for q_name in ("time_s", "speed_mps"):
+        blk[f"landing_{q_name}"] = moment_stats(flown.extra[f"landing_{s}_{q_name}"])
+    return blk
+
+
+def _anytime_bounds(landing, scenarios, rows, rule):
+    """``outside_range.upper_anytime`` of each scenario of a run that may have stopped once
+    decided (``--until-decided``): the confidence sequence's bound the verdict uses after
+    optional stopping (:mod:`dispersion.sequential`), the rockets without a landing counted
+    as outside."""
+    for s in scenarios:
+        o = landing[s].get("outside_range")
+        if o:
+            unknown = max(0, rows - o["n"])
+            o["upper_anytime"] = sequential.confidence_sequence(
+                o["count"] + unknown, o["n"] + unknown, rule["alpha"] / len(scenarios),
+                rule["max_outside"])[1]
+
+
+def _sensitivity(run_dir, manifest, flown, landing):
+    """Spearman's rho of each perturbed input against the apogee altitude and each scenario's
+    landing distance from the pad, one input column in memory at a time."""
+    inputs = [str(u) for u in (manifest.get("uncertainty") or [])]
+    targets = {"apogee_altitude_m": (flown.apogee_mask, flown.apogee)}
+    for s in SCENARIOS:
+        if landing[s]["n"]:
+            targets[f"landing_{s}_distance_m"] = (flown.dist_mask[s], flown.dists[s])
+    target_ranks = {t: _sps.rankdata(v) if v.size else v for t, (m, v) in targets.items()}
+    rho = {t: {} for t in targets}
+    for inp in inputs:
+        x_all = _cat([b[inp] for b in rundir.iter_batches(run_dir, [inp])])
+        if x_all.size != flown.ok.size:  # dataset changed under us, or the column is missing
+            x_all = np.full(flown.ok.size, np.nan)
+        for t, (m, v) in targets.items():
+            x = x_all[m]
+            fin = np.isfinite(x)
+            if fin.all():
+                rho[t][inp] = spearman(x, target_ranks[t])
+            else:
+                rho[t][inp] = spearman(x[fin], _sps.rankdata(v[fin]))
+        del x_all
+    return {"method": "spearman", "inputs": inputs, "rho": rho}
+
+
+def _names(manifest, site_cfg):
+    """The ``rocket`` and ``site`` blocks: names, paths, whether the embedded default."""
+    rocket_cfg = (manifest.get("rocket") or {}).get("config") or {}
+    return {
+        "rocket": {"name": rocket_cfg.get("name"),
+                   "path": (manifest.get("rocket") or {}).get("path"),
+                   "default": (manifest.get("rocket") or {}).get("default")},
+        "site": {
+            **{k: site_cfg.get(k) for k in ("name", "latitude_deg", "longitude_deg",
+                                            "elevation_m", "wind")},
+            "path": (manifest.get("site") or {}).get("path"),
+            "default": (manifest.get("site") or {}).get("default")},
+    }
+
+
+def _notes(manifest, flown, has_boundary):
+    """The summary's notes: an incomplete run, rockets left out, no boundary."""
+    notes = []
+    n_samples = manifest.get("samples")
+    if n_samples is not None and flown.rows != n_samples:
+        notes.append(f"incomplete run: {flown.rows} of {n_samples} rockets found in samples/")
+    not_ok = {k: v for k, v in flown.status_counts.items() if k != "ok"}
+    if not_ok:
+        notes.append(
+            "rockets without status ok are left out of the statistics and counted as landing "
+            "outside in the go / no-go verdict: "
+            + ", ".join(f"{k} {v}" for k, v in sorted(not_ok.items()))
+        )
+    if not has_boundary:
+        notes.append("site has no range boundary (boundary_deg): outside_range not computed")
+    return notes
+
+
+def _tally(counter, values):
+    """Add the occurrences of each value (as str) of an array to the dict ``counter``."""
+    names, counts = np.unique(np.asarray(values).astype(str), return_counts=True)
+    for name, k in zip(names.tolist(), counts.tolist()):
+        counter[name] = counter.get(name, 0) + k
+
+
+def _run_warnings(manifest, apogee):
+    """The run's input warnings (the manifest's, from the start of the run), and one more when
+    the highest apogee flown rises above the wind data although the nominal apogee did not."""
+    warnings = list(manifest.get("warnings") or [])
+    wind_block = manifest.get("wind")
+    if wind_block and apogee.size and np.isfinite(apogee).any():
+        nominal = (manifest.get("nominal") or {}).get("apogee_altitude_m")
+        highest = float(np.nanmax(apogee))
+        if nominal is None or windinfo.coverage_warning(wind_block, nominal) is None:
+            late = windinfo.coverage_warning(wind_block, highest)
+            if late is not None:
+                warnings.append(late.replace("the apogee of", "the highest apogee flown,", 1))
+    return warnings
+
+
+def write_summary(run_dir):
+    """Compute the summary and write ``RUN_DIR/summary.json`` atomically; return the dict."""
+    summary = summarize(run_dir)
+    text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
+    rundir.atomic_write_text(Path(run_dir) / "summary.json", text)
+    return summary
+
+
+def read_summary(run_dir):
+    """``summary.json`` if present, else a fresh :func:`summarize`."""
+    path = Path(run_dir) / "summary.json"
+    if path.exists():
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    return summarize(run_dir)
+
+
+def check(run_dir, max_outside=1e-3):
+    """``dispersion check``: 0 go, 3 no-go, 2 no boundary; returns (exit_code, lines).
+
+    Verifies first that the part files on disk match the manifest (:func:`verify_parts`: each
+    part present, with its recorded hash and row count, and no part unknown to it): on a
+    mismatch the run is no-go, one line per damaged part and the command that repairs it, since
+    ``summary.json`` may describe rockets no longer on disk. Then reads ``summary.json`` if
+    present, else summarises the run.
+    """
+    problems = rundir.verify_parts(run_dir)
+    if problems:
+        lines = [f"NO-GO the samples do not match the manifest: {path}: {problem}"
+                 for path, problem in problems]
+        return 3, lines + [f"summary.json was not used; {rundir.damage_remedy(run_dir, problems)}"]
+    summary = read_summary(run_dir)
+    code, lines = verdict(summary, max_outside)
+    lines = list(lines)
+    for note in summary.get("notes") or []:
+        if note.startswith(("incomplete", "rockets without")):
+            lines.append(f"warning: {note}")
+    return code, lines

@@ -1,0 +1,94 @@
+"""The summary in words: ``dispersion stats RUN_DIR`` and the lines ``run`` ends with."""
+
+from dispersion import members as members_mod
+from dispersion.flight import SCENARIOS
+
+__all__ = ["format_summary"]
+
+
+def _f(x, fmt="{:.0f}", none="n/a"):
+    return none if x is None else fmt.format(x)
+
+
+def format_summary(summary):
+    """Short human-readable text of a summary (``dispersion stats RUN_DIR``)."""
+    out = []
+    counts = ", ".join(f"{k} {v}" for k, v in (summary.get("status_counts") or {}).items())
+    out.append(f"run {summary.get('run_id')}: N = {summary.get('samples')} ({counts or 'no rows'})")
+    for what in ("rocket", "site"):
+        info = summary.get(what) or {}
+        if info.get("path"):
+            default = " (built-in default)" if info.get("default") else ""
+            out.append(f"{what}: {info.get('name')}, {info.get('path')}{default}")
+    ap = summary.get("apogee_altitude_m") or {}
+    out.append(
+        f"apogee AGL: mean {_f(ap.get('mean'))} m, std {_f(ap.get('std'), '{:.1f}')} m, "
+        f"p01 {_f(ap.get('p01'))} m, p99 {_f(ap.get('p99'))} m"
+    )
+    flown = summary.get("scenarios") or SCENARIOS
+    out.append("ellipses: semi-axes (half-widths) in metres, major axis azimuth from north")
+    for s in SCENARIOS:
+        blk = (summary.get("landing") or {}).get(s) or {}
+        if s not in flown:
+            continue
+        if not blk.get("n"):
+            out.append(f"{s:9s}: no landings ({blk.get('note', 'n/a')})")
+            continue
+        e95 = next((e for e in blk["ellipses"] if abs(e["p"] - 0.95) < 1e-9), None)
+        t3 = blk["three_sigma"]
+        d = blk["distance_from_pad_m"]
+        line = (
+            f"{s:9s}: n {blk['n']}, p95 ellipse {e95['semi_major_m']:.0f} x {e95['semi_minor_m']:.0f} m"
+            f" @ {e95['orientation_deg']:.0f} deg, 3-sigma {t3['semi_major_m']:.0f} x "
+            f"{t3['semi_minor_m']:.0f} m ({100 * t3['containment']:.1f} % inside), "
+            f"distance p99 {d['p99']:.0f} m"
+        )
+        o = blk.get("outside_range")
+        if o:
+            line += f", outside {o['count']} (p {o['probability']:.2e}, 95 % upper {o['upper_95']:.2e}"
+            if o.get("upper_anytime") is not None:
+                line += f", anytime-valid upper {o['upper_anytime']:.2e}"
+            line += ")"
+        out.append(line)
+    if summary.get("wind_members"):
+        out.extend(_member_lines(summary["wind_members"]))
+    rule = summary.get("until_decided")
+    if rule:
+        out.append(f"until decided: {rule.get('stopped') or 'not finished'}")
+    for note in summary.get("notes") or []:
+        out.append(f"note: {note}")
+    for warning in summary.get("warnings") or []:
+        out.append(f"warning: {warning}")
+    return "\n".join(out)
+
+
+def _pct(fraction):
+    return "n/a" if fraction is None else f"{100 * fraction:.0f} %"
+
+
+def _member_lines(wm):
+    """Two lines of :func:`format_summary` for a run flying weather members."""
+    count = wm.get("count") or 0
+    per = list((wm.get("rockets_per_member") or {}).values())
+    window = wm.get("window")
+    labels = wm.get("labels") or []
+    if not window and wm.get("kind") == "time" and labels:
+        window = (labels[0], labels[-1])  # the file's steps, all flown
+    first = (f"wind members: {count} {members_mod.member_kind_words(wm.get('kind'), count)}"
+             + (f" ({window[0]} to {window[1]})" if window else "")
+             + ("" if not per else f", {min(per)} rockets each" if min(per) == max(per)
+                else f", {min(per)} to {max(per)} rockets each"))
+    ap = wm.get("apogee_altitude_m") or {}
+    if ap.get("n"):
+        first += (f"; members explain {_pct(ap['between_fraction'])} of the apogee variance "
+                  f"(between {ap['between_std_m']:.0f} m, within {ap['within_std_m']:.0f} m std)")
+    parts = []
+    for s, blk in (wm.get("landing") or {}).items():
+        if blk.get("n"):
+            parts.append(f"{s} {_pct(blk['between_fraction'])} (between {blk['between_rms_m']:.0f} m"
+                         f" rms, within {blk['within_rms_m']:.0f} m rms)")
+    lines = [first]
+    if parts:
+        lines.append("  share of the landing spread (variance) the members explain: "
+                     + "; ".join(parts))
+    return lines + [f"  note: {note}" for note in wm.get("notes") or []]
