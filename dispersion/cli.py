@@ -11,13 +11,19 @@ reports a program that SIGPIPE killed, without the BrokenPipeError traceback.
 
 from __future__ import annotations
 
+import time
+
+# The command's clock: the imports below count in the wall time `run` prints (main() restarts
+# it when called again in the same process, whose imports are done).
+_STARTED = time.perf_counter()
+_FIRST_COMMAND = True
+
 import argparse
 import json
 import math
 import os
 import signal
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -74,8 +80,10 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--until-decided", action="store_true", help="stop once go / no-go against "
                    "--max-outside is settled at 95%% confidence (an anytime-valid confidence "
                    "sequence), or at -n rockets")
-    r.add_argument("--max-outside", type=float, default=1e-3, help="with --until-decided: the "
-                   "threshold on P(outside) (default 1e-3)")
+    r.add_argument("--max-outside", type=float, default=1e-3, help="the largest acceptable "
+                   "95%% upper bound of P(outside) for the go / no-go line and the report's "
+                   "verdict (default 1e-3); with --until-decided also the threshold the run "
+                   "stops at")
 
     f = sub.add_parser("fly", help="one nominal flight: event table and trajectory")
     f.add_argument("rocket", nargs="?")
@@ -179,7 +187,7 @@ def _intact_run_dir(path: str) -> Path:
 
 
 def _cmd_run(args) -> int:
-    t0 = time.perf_counter()
+    _check_probability(args.max_outside)
     run_dir = runner.run(args.rocket, args.site, n=args.n, seed=args.seed, jobs=args.jobs,
                          chunk_size=args.chunk_size, out_dir=args.out, run_id=args.run_id,
                          resume=args.resume, sampler=args.sampler, wind_file=args.wind,
@@ -188,27 +196,44 @@ def _cmd_run(args) -> int:
                          max_outside=args.max_outside, wind_members=args.wind_members,
                          wind_window=args.wind_window)
     summary = stats.read_summary(run_dir)
+    failed = None
     if not args.no_report:
-        report_mod.write_report(run_dir, summary)
-    wall = time.perf_counter() - t0
+        try:
+            report_mod.write_report(run_dir, summary, max_outside=args.max_outside)
+        except Exception as exc:  # noqa: BLE001 - the run is whole: say what is missing
+            if os.environ.get("DISPERSION_DEBUG", "") not in ("", "0"):
+                raise
+            failed = exc
+    wall = time.perf_counter() - _STARTED
     print(stats.format_summary(summary))
-    code, lines = stats.verdict(summary, args.max_outside)
+    code, lines = stats.verdict(summary, args.max_outside, run_dir)
     print(lines[0] if code != 2 else "no range boundary: no go / no-go verdict")
     session = json.loads((run_dir / "manifest.json").read_text()).get("sessions", [{}])[-1]
     print(_wall_time_line(wall, session, resumed=args.resume, report=not args.no_report))
-    print(f"results: {run_dir} (`dispersion check` gives the go / no-go exit code)")
+    print(f"results: {run_dir} (`{_check_command(run_dir)}` gives the go / no-go exit code)")
+    if failed is not None:
+        print(f"dispersion: error: {_one_line(failed)}; the run is complete and only its report "
+              f"is missing: `dispersion report {Path(run_dir).absolute()}` writes it",
+              file=sys.stderr)
+        return 1
     return 0
 
 
+def _check_command(run_dir) -> str:
+    """``dispersion check RUN_DIR`` with the run's absolute path: runnable from anywhere."""
+    return f"dispersion check {Path(run_dir).absolute()}"
+
+
 def _wall_time_line(wall: float, session: dict, resumed: bool, report: bool) -> str:
-    """The command's wall time and, within it, the time spent flying chunks.
+    """The command's wall time (from the start of this module's imports, so the package's and
+    its libraries' imports count) and, within it, the time spent flying chunks.
 
     The flying time is the session's ``flight_wall_time_s`` (the manifest's ``wall_time_s`` sums
     it over sessions, and is what the report shows); the command also loads and checks the
     inputs, flies the nominal rocket (a new run), computes the statistics and writes the report.
     """
     flown, flying = session.get("rockets", 0), session.get("flight_wall_time_s", 0.0)
-    rest = ["loading the inputs"] + ([] if resumed else ["the nominal flight"])
+    rest = ["start-up", "loading the inputs"] + ([] if resumed else ["the nominal flight"])
     rest += ["the statistics"] + (["the report"] if report else [])
     rest_text = ", ".join(rest[:-1]) + " and " + rest[-1]
     if flown == 0 or flying <= 0:
@@ -310,7 +335,8 @@ def _print_events(c: dict, vehicle, track, tw: dict) -> None:
              f"speed {_fmt(c['rail_exit_speed_mps'], 'm/s')}, thrust-to-weight "
              f"{tw['ratio']:.1f} (peak thrust {tw['peak_n']:.0f} N over the weight at ignition, "
              f"{tw['weight_n']:.0f} N)"),
-            ("burnout", c["burnout_time_s"], f"altitude {_fmt(c['burnout_altitude_m'], 'm')}"),
+            ("burnout", c["burnout_time_s"],
+             f"altitude {_fmt(c['burnout_altitude_m'], 'm AGL')}"),
             ("max Mach", None, f"{_fmt(c['max_mach'], '', '{:.3f}')}, max speed "
              f"{_fmt(c['max_speed_mps'], 'm/s')}, max accel {_fmt(c['max_accel_mps2'], 'm/s^2')}"
              f", max q {_fmt(c['max_q_pa'] / 1000, 'kPa')}"),
@@ -483,9 +509,10 @@ def _cmd_aim(args) -> int:
             print(f"Monte Carlo run at the aimed setting (elevation "
                   f"{result['elevation_deg']:.2f} deg, azimuth {result['azimuth_deg']:.1f} deg):")
             print(stats.format_summary(summary))
-            code, lines = stats.verdict(summary)
+            code, lines = stats.verdict(summary, run_dir=run_dir)
             print(lines[0] if code != 2 else "no range boundary: no go / no-go verdict")
-            print(f"results: {run_dir} (`dispersion check` gives the go / no-go exit code)")
+            print(f"results: {run_dir} (`{_check_command(run_dir)}` gives the go / no-go exit "
+                  f"code)")
     if args.json:
         print(json.dumps(result, indent=1, allow_nan=False))
     return 0
@@ -510,10 +537,6 @@ def _cmd_limits(args) -> int:
 
 
 COMMANDS["limits"] = _cmd_limits
-
-
-def _resume_command(run_dir: Path) -> str:
-    return f"dispersion run --resume --run-id {run_dir.name} --out {run_dir.parent}"
 
 
 _sigterm_seen = False
@@ -544,8 +567,11 @@ def _stdout_to_devnull() -> None:
 def main(argv=None) -> int:
     """Run one subcommand; return its exit code (module docstring). Never raises, except
     with ``DISPERSION_DEBUG=1`` for an unexpected failure."""
-    global _sigterm_seen
+    global _sigterm_seen, _STARTED, _FIRST_COMMAND
     _sigterm_seen, previous, installed = False, None, False
+    if not _FIRST_COMMAND:
+        _STARTED = time.perf_counter()
+    _FIRST_COMMAND = False
     try:
         args = _parser().parse_args(argv)
         if args.command == "run" or (args.command == "aim" and args.run):
@@ -567,7 +593,7 @@ def main(argv=None) -> int:
             print(f"dispersion: {what}", file=sys.stderr)
         else:
             print(f"dispersion: {what}; the finished chunks are kept in {run_dir}: "
-                  f"`{_resume_command(run_dir)}` completes the run", file=sys.stderr)
+                  f"`{rundir.resume_command(run_dir)}` completes the run", file=sys.stderr)
         return code
     except BrokenPipeError:
         _stdout_to_devnull()
@@ -581,7 +607,7 @@ def main(argv=None) -> int:
             tail = " (unexpected; DISPERSION_DEBUG=1 shows the traceback)"
         elif getattr(exc, "resumable", True):
             tail = (f"; the run stopped and its finished chunks are kept in {run_dir}: "
-                    f"`{_resume_command(run_dir)}` completes the run")
+                    f"`{rundir.resume_command(run_dir)}` completes the run")
         else:
             tail = f"; the run {run_dir} was not started: remove that directory and run again"
         print(f"dispersion: error: {_one_line(cause)}{tail}", file=sys.stderr)

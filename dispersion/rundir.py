@@ -341,8 +341,9 @@ def verify_parts(run_dir):
 
 
 def resume_command(run_dir) -> str:
-    """The command that finishes or repairs a run: ``dispersion run --resume ...``."""
-    run_dir = Path(run_dir)
+    """The command that finishes or repairs a run, runnable as printed from any directory:
+    ``dispersion run --resume --run-id ID --out PARENT`` with PARENT absolute."""
+    run_dir = Path(run_dir).absolute()
     return f"dispersion run --resume --run-id {run_dir.name} --out {run_dir.parent}"
 
 

@@ -122,6 +122,7 @@ def test_fly_prints_events_and_writes_csv_and_parquet(tmp_path, capsys):
     for event in ("rail exit", "burnout", "max Mach", "apogee", "main opens", "landing main",
                   "landing drogue", "landing ballistic"):
         assert re.search(rf"^{event}\s", text, re.M), event
+    assert re.search(r"^burnout\s+[\d.]+\s+altitude [\d.]+ m AGL$", text, re.M), text
     apogee = float(re.search(r"^apogee\s+[\d.]+\s+([\d.]+) m AGL", text, re.M).group(1))
     assert 2500 < apogee < 3500  # the thesis rocket flies to about 3000 m AGL
     assert cli.main(["fly", "--out", str(parquet)]) == 0
@@ -255,3 +256,81 @@ def test_resume_of_a_directory_without_manifest_says_so(tmp_path, capsys):
     (tmp_path / "lost" / "samples").mkdir(parents=True)
     assert cli.main(["run", "--resume", "--run-id", "lost", "--out", str(tmp_path)]) == 2
     assert "the run directory has no manifest" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------------------------
+# every command a run prints runs as printed, from any directory (issue 23, item 2)
+
+
+def _printed_command(text, word):
+    """The first `dispersion ...` command in backticks that starts with ``word``."""
+    found = re.search(rf"`(dispersion {word} [^`]*)`", text)
+    assert found, text
+    return found.group(1)
+
+
+def test_printed_commands_run_from_another_directory(tmp_path, monkeypatch, capsys):
+    here, elsewhere = tmp_path / "here", tmp_path / "elsewhere"
+    here.mkdir()
+    elsewhere.mkdir()
+    monkeypatch.chdir(here)
+    assert cli.main(["run", "-n", "40", "--chunk-size", "20", "--seed", "3", "--out", "runs",
+                     "--run-id", "rel", "--no-report"]) == 0
+    check = _printed_command(capsys.readouterr().out, "check")
+    run = here / "runs" / "rel"
+    # make it an interrupted run: its second chunk not flown
+    manifest = json.loads((run / "manifest.json").read_text())
+    manifest["chunks"][1]["status"] = "pending"
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    (run / "samples" / "part-00001.parquet").unlink()
+    (run / "summary.json").unlink()
+    monkeypatch.chdir(elsewhere)
+    assert cli.main(check.split()[1:] + ["--max-outside", "0.5"]) == 3
+    resume = _printed_command(capsys.readouterr().out, "run")
+    assert resume == f"dispersion run --resume --run-id rel --out {here / 'runs'}"
+    assert cli.main(resume.split()[1:] + ["--no-report"]) == 0
+    capsys.readouterr()
+    assert cli.main(check.split()[1:] + ["--max-outside", "0.5"]) == 0
+
+
+def test_a_report_that_cannot_be_written_leaves_the_run_whole(tmp_path, monkeypatch, capsys):
+    """Disk full while writing the report alone: the run is complete, its summary and verdict
+    print, and the one error line says only the report is missing, with the command that
+    writes it."""
+    real = cli.report_mod.write_report
+
+    def full_disk(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(cli.report_mod, "write_report", full_disk)
+    assert cli.main(["run", "-n", "30", "--seed", "2", "--out", str(tmp_path),
+                     "--run-id", "full", "--max-outside", "0.5"]) == 1
+    out, err = capsys.readouterr()
+    assert "GO: every scenario" in out and "results:" in out
+    lines = [x for x in err.splitlines() if x.startswith("dispersion: error")]
+    assert lines == [f"dispersion: error: OSError: [Errno 28] No space left on device; the run "
+                     f"is complete and only its report is missing: `dispersion report "
+                     f"{tmp_path / 'full'}` writes it"]
+    monkeypatch.setattr(cli.report_mod, "write_report", real)
+    command = _printed_command(lines[0], "report")
+    assert cli.main(command.split()[1:]) == 0
+    assert (tmp_path / "full" / "report.html").is_file()
+    assert cli.main(["check", str(tmp_path / "full"), "--max-outside", "0.5"]) == 0
+
+
+def test_max_outside_sets_the_verdict_of_the_line_and_the_report(tmp_path, capsys):
+    assert cli.main(["run", "-n", "30", "--seed", "2", "--out", str(tmp_path), "--run-id", "mo",
+                     "--max-outside", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "GO: every scenario within P(outside) upper bound 5.00e-01" in out
+    assert "5.00e-01" in (tmp_path / "mo" / "report.html").read_text()
+
+
+def test_the_wall_time_clock_starts_before_the_imports():
+    """`run`'s "wall time ... in all" counts the package's imports (it was 3-4 s short)."""
+    code = ("import time; t = time.perf_counter(); import dispersion.cli as c; "
+            "print(c._STARTED - t, time.perf_counter() - t)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    before, imports = map(float, done.stdout.split())
+    assert before < 0.1 * imports  # the clock starts before nearly all of the import time

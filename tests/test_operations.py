@@ -403,8 +403,10 @@ def test_wall_time_line_separates_flying_from_the_rest():
     line = cli._wall_time_line(6.04, {"rockets": 5000, "flight_wall_time_s": 4.4},
                                resumed=False, report=True)
     assert line == ("wall time 6.0 s in all (4.4 s flying 5,000 rockets, 1,136 rockets/s; the rest "
-                    "is loading the inputs, the nominal flight, the statistics and the report)")
+                    "is start-up, loading the inputs, the nominal flight, the statistics and the "
+                    "report)")
     line = cli._wall_time_line(1.0, {"rockets": 0, "flight_wall_time_s": 0.0}, resumed=True,
                                report=False)
-    assert line == ("wall time 1.0 s in all (no rockets left to fly; loading the inputs and the "
+    assert line == ("wall time 1.0 s in all (no rockets left to fly; start-up, loading the inputs "
+                    "and the "
                     "statistics)")

@@ -15,6 +15,8 @@ import math
 
 from scipy import stats as _sps
 
+from dispersion import rundir
+
 __all__ = ["clopper_pearson_upper", "verdict"]
 
 
@@ -48,8 +50,11 @@ def clopper_pearson_upper(k, n, confidence=0.95):
     return float(_sps.beta.ppf(confidence, k + 1, n - k))
 
 
-def verdict(summary, max_outside=1e-3):
+def verdict(summary, max_outside=1e-3, run_dir=None):
     """Go / no-go against the range boundary.
+
+    ``run_dir``: where the run is, so that the line of an incomplete run gives the command that
+    finishes it, runnable from any directory (:func:`dispersion.rundir.resume_command`).
 
     Returns
     -------
@@ -70,8 +75,11 @@ def verdict(summary, max_outside=1e-3):
     failing, passing = [], []
     expected, rows = summary.get("samples"), summary.get("rows")
     if expected is not None and rows is not None and rows < expected:
+        command = (rundir.resume_command(run_dir) if run_dir is not None else
+                   f"dispersion run --resume --run-id {summary.get('run_id')} --out <the "
+                   f"directory holding the run>")
         failing.append(f"NO-GO run incomplete: {rows} of {expected} rockets flown; finish it "
-                       f"with `dispersion run --resume --run-id {summary.get('run_id')}`")
+                       f"with `{command}`")
     for s in summary.get("scenarios") or []:
         blk = (summary.get("landing") or {}).get(s) or {}
         out = blk.get("outside_range")

@@ -419,7 +419,7 @@ def check(run_dir, max_outside=1e-3):
                  for path, problem in problems]
         return 3, lines + [f"summary.json was not used; {rundir.damage_remedy(run_dir, problems)}"]
     summary = read_summary(run_dir)
-    code, lines = verdict(summary, max_outside)
+    code, lines = verdict(summary, max_outside, run_dir)
     lines = list(lines)
     for note in summary.get("notes") or []:
         if note.startswith(("incomplete", "rockets without")):
