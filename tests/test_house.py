@@ -10,6 +10,7 @@
 """
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -213,3 +214,16 @@ def test_the_rules_can_fail():
         "probe.py:2: uses dispersion.stats._x"]
     assert _private_uses(_probe("from dispersion.stats import _x\n")) == [
         "probe.py:1: imports dispersion.stats._x"]
+
+
+def test_the_readmes_example_paths_exist():
+    """Every shipped-looking path in the README's command examples (configs/, sites/,
+    tests/data/, dispersion/data/) exists; a user's own files are named my-*, yours or ens.nc."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```sh\n(.*?)```", text, re.S)
+    paths = {p for block in blocks for p in re.findall(
+        r"(?<![\w/.-])((?:configs|sites|tests/data|dispersion/data)/[\w./-]+)", block)}
+    assert paths, "no example paths found"
+    missing = sorted(p for p in paths if not Path(p).name.startswith("my-")
+                     and not (ROOT / p).exists())
+    assert missing == []
