@@ -483,8 +483,12 @@ def parallel(jobs: int, backend: str, scheduler: str | None, shared=()):
         # leaves a scheduler and `jobs` worker processes behind in the calling process.
         # Its workers ignore SIGINT: a Ctrl-C reaches the whole process group, and this process
         # stops them (each would otherwise print a KeyboardInterrupt traceback).
+        # No dashboard; but the scheduler serves its HTTP routes (health, metrics) anyway, on
+        # distributed's default port 8787 when given none, and warns in four lines when another
+        # cluster or notebook holds it: a free port on the loopback, chosen by the system.
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                               dashboard_address=None, preload=[_WORKER_IGNORES_SIGINT])
+                               dashboard_address=None, preload=[_WORKER_IGNORES_SIGINT],
+                               scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
         closer = _ClientAndCluster(Client(cluster), cluster)
         return joblib.parallel_config(backend="dask", scatter=list(shared)), closer
     return joblib.parallel_config(backend="loky", n_jobs=jobs), None

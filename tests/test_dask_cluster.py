@@ -94,7 +94,10 @@ def test_a_worker_killed_mid_run_loses_no_chunk(tmp_path):
     procs = []
     try:
         scheduler = _spawn([py, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                            "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
+                            "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file),
+                            # its HTTP routes, served even without a dashboard: not on 8787,
+                            # which another test (or engineer) may hold
+                            "--dashboard-address", "127.0.0.1:0"],
                            tmp_path / "scheduler.log", tmp_path)
         procs.append(scheduler)
         _wait("the scheduler file", sched_file.is_file, deadline, [scheduler])

@@ -14,6 +14,7 @@ import os
 import re
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -242,8 +243,38 @@ def test_sigterm_exits_143_with_the_resume_command_and_the_run_resumes(tmp_path)
     assert len(parts(out / "term")) == 6 and manifest(out / "term")["complete"] is True
 
 
+@pytest.fixture
+def dask_default_port_taken():
+    """Port 8787, distributed's default for a scheduler's HTTP server, held by someone else (a
+    notebook's cluster, another run): a local cluster must not depend on it being free."""
+    sock = socket.socket()
+    try:
+        sock.bind(("127.0.0.1", 8787))
+        sock.listen()
+    except OSError:  # already taken: the very case
+        pass
+    try:
+        yield
+    finally:
+        sock.close()
+
+
 @pytest.mark.dask
-def test_ctrl_c_under_dask_prints_the_message_alone(tmp_path):
+def test_a_local_dask_cluster_starts_without_a_word_when_port_8787_is_taken(
+        dask_default_port_taken, recwarn, capfd):
+    context, closer = runner.parallel(1, "dask", None)
+    try:
+        http = closer.cluster.scheduler.http_server
+        assert http.port != 8787
+        assert http.address == "127.0.0.1"  # the loopback only, as the scheduler itself
+    finally:
+        closer.close()
+    assert [str(w.message) for w in recwarn] == []
+    assert capfd.readouterr().err == ""
+
+
+@pytest.mark.dask
+def test_ctrl_c_under_dask_prints_the_message_alone(tmp_path, dask_default_port_taken):
     out = tmp_path / "runs"
     # Ctrl-C on a terminal signals the whole process group: the workers get SIGINT too
     proc = _start(["run", "-n", "400", "--chunk-size", "20", "--jobs", "2", "--backend", "dask",
