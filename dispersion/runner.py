@@ -261,8 +261,10 @@ def turbulence_top(vehicle: flight.Vehicle, env: flight.Environment) -> float:
 
 
 def default_run_id(inputs: Inputs) -> str:
-    """UTC timestamp plus a short hash of the configs, e.g. ``20261212T191500Z-3f9a1c2e``."""
-    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    """UTC time to the microsecond plus a short hash of the configs, e.g.
+    ``20261212T191500.482913Z-3f9a1c2e``: two runs started in the same second (two cron lines,
+    two `aim --run`) get different ids, and the ids sort by start time."""
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S.%fZ")
     d = inputs.digests()
     short = hashlib.sha256("".join(d[k] for k in sorted(d)).encode()).hexdigest()[:8]
     return f"{stamp}-{short}"
@@ -611,7 +613,7 @@ def run(rocket_path=None, site_path=None, n: int | None = None, seed: int | None
         raise ConfigError(f"{out_dir}: --out is not a directory")
     if run_id is None:
         base = run_id = default_run_id(inputs)
-        for k in range(2, 1000):  # two runs of the same configs in the same second
+        for k in range(2, 1000):  # two runs of the same configs in the same microsecond
             if not (out_dir / run_id).exists():
                 break
             run_id = f"{base}-{k}"

@@ -23,7 +23,7 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 import pytest
 
-from dispersion import __version__, cli, config, runner
+from dispersion import __version__, cli, config, rundir, runner
 
 from conftest_post import frame, manifest, parts
 
@@ -452,3 +452,12 @@ def test_default_run_ids_do_not_collide(tmp_path):
         assert cli.main(["run", "-n", "5", "--chunk-size", "5", "--seed", "1", "--out",
                          str(tmp_path), "--no-report"]) == 0
     assert len([p for p in tmp_path.iterdir() if p.is_dir()]) == 2
+
+
+def test_default_run_ids_started_in_the_same_second_differ_and_sort_by_time():
+    inputs = runner.load_inputs()
+    ids = [runner.default_run_id(inputs) for _ in range(3)]  # well within one second
+    assert len(set(ids)) == 3 and sorted(ids) == ids
+    for run_id in ids:
+        assert re.fullmatch(r"\d{8}T\d{6}\.\d{6}Z-[0-9a-f]{8}", run_id), run_id
+        assert rundir.check_run_id(run_id) == run_id
