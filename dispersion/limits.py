@@ -28,7 +28,9 @@ Margins: ``margin_99_m`` is the signed distance from the scenario's 99 % contain
 Resources: cells are flown one after another (or one per worker with ``jobs``), each chunk by
 chunk; only one cell's landing points (n x 2 per scenario) are held at a time, so memory does not
 grow with the number of cells. Each finished cell is written to ``RUN_DIR/cells/cell-DDD-SS.json``
-atomically; ``resume`` skips those. Results do not depend on ``jobs``.
+atomically; ``resume`` skips those, and flies the rest of the run's own table: its grid, N, seed,
+chunk size, sampler, threshold and bound come from its manifest, and a flag given with another
+value is refused by name. Results do not depend on ``jobs``.
 """
 
 from __future__ import annotations
@@ -498,54 +500,123 @@ def _cell_digest(manifest: dict) -> str:
     return hashlib.sha256(json.dumps(keep, sort_keys=True).encode()).hexdigest()
 
 
-def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
-           speeds=DEFAULT_SPEEDS, n=None, seed=None, jobs=1, chunk_size=None,
-           out_dir="results", run_id=None, resume=False, sampler=None, wind_file=None,
-           wind_time=None, until_decided=False, max_outside=1e-3, report=True,
+#: The flags a resumed run takes from its manifest and refuses to change, with where the
+#: manifest keeps each (a top-level key, or a key of its ``plan``).
+RESUMED = (("--directions", "directions_deg"), ("--speeds", "speeds_mps"), ("-n", "n"),
+           ("--chunk-size", "chunk_size"), ("--sampler", "sampler"), ("--seed", "entropy"),
+           ("--max-outside", "max_outside"), ("--until-decided", "until_decided"))
+
+
+def _shown(value) -> str:
+    """A flag's value as a message shows it: a grid as a comma list, on / off for a switch."""
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    if isinstance(value, list):
+        return ",".join(_key(v) for v in value)
+    return _key(value) if isinstance(value, float) else str(value)
+
+
+def _read_manifest(mpath: Path) -> dict:
+    """The manifest of a limits run to resume, with the values of :data:`RESUMED` under
+    ``"flags"``; ConfigError naming the file when there is none or it is not one."""
+    try:
+        old = json.loads(mpath.read_text())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{mpath}: cannot resume: no readable limits manifest "
+                          f"({type(exc).__name__})") from None
+    if not isinstance(old, dict) or old.get("kind") != "limits":
+        raise ConfigError(f"{mpath}: cannot resume: not a `dispersion limits` run")
+    try:
+        old["flags"] = {flag: old[key] if key in old else old["plan"][key]
+                        for flag, key in RESUMED}
+    except (KeyError, TypeError) as exc:
+        raise ConfigError(f"{mpath}: cannot resume: unreadable manifest (no {exc})") from None
+    missing = sorted({"rocket_path", "site_path", "wind_file", "wind_time"} - set(old))
+    if missing:
+        raise ConfigError(f"{mpath}: cannot resume: unreadable manifest (no {missing[0]})")
+    return old
+
+
+def _check_resume(old: dict, inputs, mpath: Path) -> None:
+    """Refuse to resume with input files, code or --wind-time other than the run's."""
+    now = inputs.digests()
+    names = {"rocket": f"rocket file {inputs.rocket.path}",
+             "site": f"site file {inputs.site.path}", "wind": "--wind file"}
+    for key in sorted(set(old.get("digests") or {}) | set(now)):
+        there, here = (old.get("digests") or {}).get(key), now.get(key)
+        if there != here:
+            raise ConfigError(f"{mpath}: cannot resume: the {names.get(key, key)} differs from "
+                              f"the run's (sha256 {there or 'none'} there, {here or 'none'} now)")
+    if old.get("code_sha256") != runner.code_digest():
+        raise ConfigError(f"{mpath}: cannot resume: the dispersion code differs from the run's "
+                          f"(version {old.get('version')} there, {__version__} now)")
+    if old.get("wind_time") != inputs.wind_time:
+        raise ConfigError(f"{mpath}: cannot resume: --wind-time differs from the run's "
+                          f"({old.get('wind_time')} there, {inputs.wind_time} now)")
+
+
+def limits(rocket_path=None, site_path=None, directions=None, speeds=None, n=None, seed=None,
+           jobs=1, chunk_size=None, out_dir="results", run_id=None, resume=False, sampler=None,
+           wind_file=None, wind_time=None, until_decided=None, max_outside=None, report=True,
            progress=None, backend="loky", scheduler=None) -> tuple[Path, dict]:
     """Fly the wind-limit grid and write ``out_dir/<run_id>/`` (``limits.json``,
     ``limits.parquet``, ``limits.html``, ``cells/``, ``inputs/``). Returns (run dir, result).
 
-    Every check is done before anything is written; ConfigError on bad input (no range boundary,
-    bad grid flags, a resume that does not match its run).
+    ``directions``, ``speeds``, ``n``, ``seed``, ``chunk_size``, ``sampler``, ``max_outside``
+    and ``until_decided`` left at None take their defaults (:data:`DEFAULT_DIRECTIONS`,
+    :data:`DEFAULT_SPEEDS`, ``runner.run_sizes``'s, fresh entropy, 1e-3, off); when resuming
+    they take the run's manifest's, as do the rocket, site and wind files, and one given must
+    match the manifest's (ConfigError naming the flag otherwise: a resumed run finishes the
+    table it started, never another). Every check is done before anything is written;
+    ConfigError on bad input (no range boundary, bad grid flags, a resume that does not match
+    its run).
     """
     if resume and run_id is None:
         raise ConfigError("--resume: needs the --run-id of the limits run to resume")
     if run_id is not None:
         runner.check_run_id(run_id)
     out_dir = Path(out_dir)
+    given = {"--directions": None if directions is None else
+             parse_grid(directions, "--directions", directions=True),
+             "--speeds": None if speeds is None else
+             parse_grid(speeds, "--speeds", directions=False),
+             "-n": n, "--chunk-size": chunk_size, "--sampler": sampler, "--seed": seed,
+             "--max-outside": None if max_outside is None else float(max_outside),
+             "--until-decided": None if until_decided is None else bool(until_decided)}
     old = None
     if resume:
         mpath = out_dir / run_id / "manifest.json"
-        try:
-            old = json.loads(mpath.read_text())
-        except (OSError, ValueError) as exc:
-            raise ConfigError(f"{mpath}: cannot resume: no readable limits manifest "
-                              f"({type(exc).__name__})") from None
-        if not isinstance(old, dict) or old.get("kind") != "limits":
-            raise ConfigError(f"{mpath}: cannot resume: not a `dispersion limits` run")
+        old = _read_manifest(mpath)
         rocket_path = rocket_path or old["rocket_path"]
         site_path = site_path or old["site_path"]
         wind_file = wind_file or old["wind_file"]
         wind_time = wind_time or old["wind_time"]
-        plan0 = old["plan"]
-        n = plan0["n"] if n is None else n
-        chunk_size = plan0["chunk_size"] if chunk_size is None else chunk_size
-        sampler = plan0["sampler"] if sampler is None else sampler
+        for flag, value in given.items():
+            there = old["flags"][flag]
+            if value is not None and value != there:
+                raise ConfigError(f"{mpath}: cannot resume: {flag} differs from the run's "
+                                  f"({_shown(there)} there, {_shown(value)} now); leave it "
+                                  f"out to finish the run as it was started")
+            given[flag] = there
+    dirs = given["--directions"] or parse_grid(DEFAULT_DIRECTIONS, "--directions",
+                                               directions=True)
+    spds = given["--speeds"] or parse_grid(DEFAULT_SPEEDS, "--speeds", directions=False)
+    seed = given["--seed"]
+    max_outside = 1e-3 if given["--max-outside"] is None else given["--max-outside"]
+    until_decided = bool(given["--until-decided"])
     if backend not in ("loky", "dask"):
         raise ConfigError(f"--backend: {backend!r} is not one of loky, dask")
     if scheduler is not None and backend != "dask":
         raise ConfigError("--scheduler: only used with --backend dask")
     if scheduler is not None:
         runner.probe_scheduler(scheduler)
-    n, chunk_size, sampler = runner.run_sizes(n, chunk_size, sampler, jobs, until_decided,
+    n, chunk_size, sampler = runner.run_sizes(given["-n"], given["--chunk-size"],
+                                              given["--sampler"], jobs, until_decided,
                                               "rockets per cell")
     if seed is not None and seed < 0:
         raise ConfigError(f"--seed: must be a non-negative integer, got {seed}")
     if not 0.0 < max_outside < 1.0:
         raise ConfigError(f"--max-outside: must be in (0, 1), got {max_outside!r}")
-    dirs = parse_grid(directions, "--directions", directions=True)
-    spds = parse_grid(speeds, "--speeds", directions=False)
     if len(dirs) * len(spds) > MAX_CELLS:
         raise ConfigError(f"--directions x --speeds: {len(dirs) * len(spds)} cells, at most "
                           f"{MAX_CELLS}")
@@ -553,6 +624,8 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
     if not inputs.site.boundary_deg:
         raise ConfigError(f"{inputs.site.path}: [range] `boundary_deg`: `dispersion limits` "
                           f"needs a range boundary to count landings outside")
+    if old is not None:
+        _check_resume(old, inputs, mpath)
     cell_wind(inputs, dirs[0], spds[-1])  # a wind that cannot be shaped fails before writing
     # what `run` warns of the wind data (a far station, data stopping below the apogee, ...)
     # holds for the cells' shape too
@@ -560,14 +633,8 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
     windinfo.warn(inputs, float(nominal) if np.isfinite(nominal) else None)
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError(f"{out_dir}: --out is not a directory")
-    if old is not None:
-        entropy = old["plan"]["entropy"]
-        if seed is not None and seed != entropy:
-            raise ConfigError(f"{out_dir / run_id}: cannot resume: --seed {seed} differs from "
-                              f"the run's {entropy}")
-    else:
-        entropy = seed if seed is not None else int(np.random.SeedSequence().entropy)
-    plan = Plan(entropy, n, chunk_size, sampler, float(max_outside), bool(until_decided))
+    entropy = seed if seed is not None else int(np.random.SeedSequence().entropy)
+    plan = Plan(entropy, n, chunk_size, sampler, float(max_outside), until_decided)
     if run_id is None:
         base = run_id = "limits-" + runner.default_run_id(inputs)
         for k in range(2, 1000):
@@ -577,11 +644,6 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
     run_dir = out_dir / run_id
     manifest = _manifest(inputs, plan, run_id, dirs, spds)
     if old is not None:
-        for what in ("digests", "code_sha256", "plan", "wind_time"):
-            if old.get(what) != manifest[what]:
-                raise ConfigError(f"{run_dir / 'manifest.json'}: cannot resume: the {what} "
-                                  f"differs from the run's ({old.get(what)!r} there, "
-                                  f"{manifest[what]!r} now)")
         manifest["created"] = old.get("created", manifest["created"])
     elif run_dir.exists():
         raise ConfigError(f"{run_dir}: a run with this id exists; use --resume to finish it or "
@@ -638,7 +700,7 @@ def limits(rocket_path=None, site_path=None, directions=DEFAULT_DIRECTIONS,
                     client.close()
     except KeyboardInterrupt:
         print(f"dispersion: interrupted; the finished cells are kept in {run_dir}: "
-              f"`dispersion limits --resume --run-id {run_id} --out {out_dir}` completes the "
+              f"`dispersion limits --resume --run-id {run_id} --out {out_dir.absolute()}` completes the "
               f"table", file=sys.stderr)
         raise
     finally:

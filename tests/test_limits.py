@@ -6,15 +6,20 @@ own uncertainty (rail, wind speed and direction, turbulence) kept. Small N and f
 bounds are loose (``--max-outside 0.2``) but the counts are real.
 """
 
+import contextlib
+import io
 import json
 import math
 import re
+import shlex
+import shutil
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
 from dispersion import cli, config, limits, runner, sequential, stats, wind
+from dispersion.errors import ConfigError
 
 RADIUS_M = 2500.0
 
@@ -265,3 +270,82 @@ def test_limits_warns_of_the_wind_data_as_run_does(site, tmp_path, capsys):
     err = capsys.readouterr().err
     warning = [x for x in err.splitlines() if x.startswith("dispersion: warning:")]
     assert any("short.csv" in x and "below the apogee" in x for x in warning), err
+
+
+# ---------------------------------------------------------------------------------------------
+# issue 23, item 1: a resumed `limits` flies its manifest's table
+
+
+@pytest.fixture(scope="module")
+def interrupted(site, tmp_path_factory):
+    """A limits run of 0 and 90 deg at 0 m/s, 20 rockets a cell, --max-outside 0.2, stopped by
+    Ctrl-C after its first cell: (out dir, what it printed on stderr)."""
+    out = tmp_path_factory.mktemp("interrupted")
+    fly = limits.fly_cell
+    calls = []
+
+    def fly_once(*args):
+        if calls:
+            raise KeyboardInterrupt
+        calls.append(args)
+        return fly(*args)
+
+    err = io.StringIO()
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stderr(err):
+        mp.setattr(limits, "fly_cell", fly_once)
+        with pytest.raises(KeyboardInterrupt):
+            limits.limits(None, site, directions="0,90", speeds="0", n=20, seed=3, out_dir=out,
+                          run_id="lim2", max_outside=0.2, report=False)
+    assert len(list((out / "lim2" / "cells").glob("cell-*.json"))) == 1
+    return out, err.getvalue()
+
+
+def test_resume_flies_the_table_of_its_manifest(interrupted, tmp_path, capsys):
+    out = tmp_path / "out"
+    shutil.copytree(interrupted[0], out)
+    before = json.loads((out / "lim2" / "manifest.json").read_text())
+    run_dir, result = limits.limits(out_dir=out, run_id="lim2", resume=True, report=False)
+    assert "1 cell(s) done, 1 to fly" in capsys.readouterr().err
+    assert result["directions_deg"] == [0.0, 90.0] and result["speeds_mps"] == [0.0]
+    assert (result["n"], result["seed_entropy"], result["max_outside"]) == (20, 3, 0.2)
+    assert result["bound"] == "clopper-pearson"
+    after = json.loads((run_dir / "manifest.json").read_text())
+    assert {k: after[k] for k in ("plan", "directions_deg", "speeds_mps")} == {
+        k: before[k] for k in ("plan", "directions_deg", "speeds_mps")}
+    # the cell flown on resume is the first session's rockets: at 0 m/s the very same flights
+    cells = _by_cell(result)
+    assert cells[(90.0, 0.0)] == {s: {**e, "direction_deg": 90.0}
+                                  for s, e in cells[(0.0, 0.0)].items()}
+
+
+@pytest.mark.parametrize("given, flag", [
+    ({"directions": "0,90,180"}, "--directions"),
+    ({"speeds": "0,4"}, "--speeds"),
+    ({"n": 30}, "-n"),
+    ({"seed": 4}, "--seed"),
+    ({"max_outside": 0.1}, "--max-outside"),
+    ({"until_decided": True}, "--until-decided"),
+    ({"chunk_size": 10}, "--chunk-size"),
+    ({"sampler": "lhs"}, "--sampler"),
+])
+def test_resume_refuses_another_flag_by_name(interrupted, given, flag):
+    out = interrupted[0]
+    manifest = (out / "lim2" / "manifest.json").read_bytes()
+    with pytest.raises(ConfigError, match=f"cannot resume: {flag} ") as info:
+        limits.limits(out_dir=out, run_id="lim2", resume=True, report=False, **given)
+    assert "\n" not in str(info.value)
+    assert (out / "lim2" / "manifest.json").read_bytes() == manifest  # nothing written
+    assert len(list((out / "lim2" / "cells").glob("cell-*.json"))) == 1
+
+
+@pytest.mark.xfail(strict=True, reason="needs the `limits` parser's defaults of --directions, "
+                   "--speeds, --max-outside and --until-decided to be None (dispersion/cli.py)")
+def test_the_printed_resume_command_finishes_the_table(interrupted, tmp_path, capsys):
+    line = next(x for x in interrupted[1].splitlines() if "--resume" in x)
+    argv = shlex.split(re.search(r"`(dispersion limits [^`]*)`", line).group(1))[1:]
+    assert argv[argv.index("--out") + 1] == str(interrupted[0])
+    shutil.copytree(interrupted[0], tmp_path / "out")
+    argv[argv.index("--out") + 1] = str(tmp_path / "out")
+    assert cli.main([*argv, "--no-report"]) == 0
+    assert "1 cell(s) done, 1 to fly" in capsys.readouterr().err
+
