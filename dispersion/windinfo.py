@@ -13,12 +13,14 @@ the wind data can describe this flight (SPEC 3.3, 3.4, 3.5; issue 9 items 1 and 
                  "time_steps": [{"time", "weight"}, ...], "expver", "variables"} | None,
      "header": str | None, "top_agl_m": float | None, "bottom_agl_m": float | None,
      "profile": {"height_agl_m", "speed_mps", "from_deg", "temperature_k" | None,
-                 "pressure_pa" | None},
+                 "pressure_pa" | None, "node"},
      "warnings": [str, ...]}
 
 The profile is read from the environment's own table (:class:`dispersion.flight.Environment`,
 the 1 m grid the engine interpolates linearly), so it is the nominal wind the rockets flew: no
-per-rocket speed scale or direction offset, no turbulence.
+per-rocket speed scale or direction offset, no turbulence. Its heights are where that wind
+changes (:func:`profile_heights`), so that the components interpolated linearly between them
+are the flown wind: ``node`` says why each height is there.
 
 What the engine assumes outside the wind data (:meth:`dispersion.wind.WindProfile.east_north`):
 the wind is held at the top level's value above the top and at the bottom level's value below
@@ -44,6 +46,7 @@ from dispersion import wind as wind_mod
 __all__ = [
     "MAX_STATION_DISTANCE_KM",
     "description",
+    "profile_heights",
     "describe",
     "coverage_warning",
     "print_warnings",
@@ -69,6 +72,12 @@ _STEPS_M = (1.0, 2.0, 2.5, 5.0)
 #: without a known apogee: heights up to the data's top, or this for analytic winds [m]
 DEFAULT_TOP_M = 3000.0
 MAX_TOP_M = 30000.0
+#: a power law's heights below the first even step: its curve is steepest at the ground [m]
+GROUND_HEIGHTS_M = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0)
+#: at most this many of the wind data's own levels are recorded (evenly thinned beyond) [-]
+MAX_DATA_LEVELS = 200
+#: why a recorded height is there (``profile["node"]``)
+NODES = ("step", "ground", "reference", "data")
 
 
 def description(site, wind_file=None, wind_time=None) -> str:
@@ -121,6 +130,57 @@ def _sample_heights(apogee_agl_m, top_agl_m) -> np.ndarray:
     step = next(m * decade * k for k in (1, 10) for m in _STEPS_M
                 if want / (m * decade * k) <= MAX_STEPS)
     return np.arange(int(math.ceil(want / step - 1e-9)) + 1) * step
+
+
+def profile_heights(apogee_agl_m, top_agl_m=None, levels=(), reference_m=None):
+    """Heights AGL at which the wind flown is recorded, and why each is there.
+
+    Parameters
+    ----------
+    apogee_agl_m : float or None
+        The nominal apogee above the pad: the heights reach 1.25 times it (or the data's top
+        when that is near). [m]
+    top_agl_m : float or None
+        The wind data's highest level above the pad (None for an analytic wind). [m]
+    levels : array_like, shape (K,)
+        The wind data's own levels above the pad: those from the pad to the top of the heights
+        are recorded (at most :data:`MAX_DATA_LEVELS`, evenly thinned beyond). [m]
+    reference_m : float or None
+        A power law's reference height: recorded, with :data:`GROUND_HEIGHTS_M` below the
+        first even step, where the law curves most. [m]
+
+    Returns
+    -------
+    heights : ndarray, shape (H,)
+        Strictly increasing, from 0 (the pad): even steps of a round size (at most
+        :data:`MAX_STEPS`) plus the heights above. [m]
+    nodes : list of str, shape (H,)
+        ``"data"`` (a level of the wind data), ``"reference"``, ``"ground"`` or ``"step"``.
+
+    Notes
+    -----
+    Between a wind file's levels the engine interpolates the components linearly, so a line
+    through the recorded heights is the wind flown (to its 1 m table). Between the power law's
+    recorded heights the chord departs from the curve by less than 0.06 m/s for 4 m/s at 10 m,
+    exponent 0.14 (most between 20 and 50 m; tests/test_windinfo.py).
+    """
+    steps = _sample_heights(apogee_agl_m, top_agl_m)
+    top = float(steps[-1])
+    nodes = dict.fromkeys(steps.tolist(), "step")
+    if reference_m is not None:
+        for h in GROUND_HEIGHTS_M:
+            if h < steps[1]:
+                nodes.setdefault(h, "ground")
+        if 0.0 < reference_m <= top:
+            nodes[float(reference_m)] = "reference"
+    lv = np.asarray(levels, dtype=float)
+    lv = lv[(lv >= 0.0) & (lv <= top)]
+    if lv.size > MAX_DATA_LEVELS:
+        lv = lv[np.unique(np.round(np.linspace(0, lv.size - 1, MAX_DATA_LEVELS)).astype(int))]
+    for h in lv.tolist():
+        nodes[float(h)] = "data"
+    heights = np.array(sorted(nodes))
+    return heights, [nodes[h] for h in heights.tolist()]
 
 
 def _profile(env, heights):
@@ -253,9 +313,13 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
             wind_time = w.time
     sha = hashlib.sha256(path.read_bytes()).hexdigest() if path is not None else None
     station = header = top = bottom = weather = None
+    levels, reference = (), None
     if kind in ("profile", "sounding", "reanalysis"):
-        nodes = env.wind.altitude_agl_m
-        top, bottom = float(nodes[-1]), float(nodes[0])
+        levels = env.wind.altitude_agl_m
+        top, bottom = float(levels[-1]), float(levels[0])
+    elif kind == "power_law":
+        reference = float(w.reference_height_m)
+    heights, nodes = profile_heights(apogee_agl_m, top, levels, reference)
     if kind == "profile":
         header = env.wind.header
     elif kind == "sounding":
@@ -268,7 +332,8 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
              "kind": kind, "path": str(path) if path is not None else None, "sha256": sha,
              "station": station, "weather": weather, "header": header, "top_agl_m": top,
              "bottom_agl_m": bottom,
-             "profile": _profile(env, _sample_heights(apogee_agl_m, top)), "warnings": []}
+             "profile": _profile(env, heights), "warnings": []}
+    block["profile"]["node"] = nodes
     if members_kind is not None:
         block["members"] = members.manifest_block(
             env, members_kind, block["profile"]["height_agl_m"], window=inputs.wind_window,

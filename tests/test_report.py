@@ -499,7 +499,7 @@ def test_real_run_with_a_wind_file_shows_what_was_flown(tmp_path):
     prof = w["profile"]
     first = [i for i, z in enumerate(prof["height_agl_m"]) if z >= 0][0]
     z = prof["height_agl_m"][first]
-    row = re.search(r"<tr><td>" + re.escape(f"{z:,.0f}") + r"</td>.*?</tr>", text).group(0)
+    row = re.search(r"<tr><td>(<b>)?" + re.escape(f"{z:,.0f}") + r"(</b>)?</td>.*?</tr>", text).group(0)
     assert _cells(row)[1:3] == [f"{prof['speed_mps'][first]:.1f}", f"{prof['from_deg'][first] % 360:.0f}"]
     assert "fig-wind_profile" in text and (run / "figures" / "wind_profile.png").is_file()
     assert "read from the run&#x27;s copy" in text  # the motor facts come from inputs/

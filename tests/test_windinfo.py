@@ -25,7 +25,7 @@ ANKARA = (39.95, 32.88)  # the station block of SOUNDING
 SCHEMA = {"description", "source", "kind", "path", "sha256", "station", "weather", "header",
           "top_agl_m", "bottom_agl_m", "profile", "warnings"}
 STATION = {"id", "number", "name", "latitude_deg", "longitude_deg", "elevation_m", "time"}
-PROFILE = {"height_agl_m", "speed_mps", "from_deg", "temperature_k", "pressure_pa"}
+PROFILE = {"height_agl_m", "speed_mps", "from_deg", "temperature_k", "pressure_pa", "node"}
 
 
 def haversine_km(lat1, lon1, lat2, lon2, radius_km=6371.0088):
@@ -129,8 +129,10 @@ def test_power_law_block_and_profile_against_the_law():
                                     "turbulence 1 m/s, correlation 400 m")
     prof = block["profile"]
     h = np.array(prof["height_agl_m"])
-    assert h[0] == 0.0 and h[-1] >= 1.25 * 3000.0 and 25 <= h.size <= 61
-    assert np.all(np.diff(h) == h[1] - h[0])
+    assert h[0] == 0.0 and h[-1] >= 1.25 * 3000.0
+    steps = h[np.array(prof["node"]) == "step"]  # even steps, and the ground's heights below
+    assert 25 <= steps.size <= 61 and np.all(np.diff(steps) == steps[1] - steps[0])
+    assert np.all(h[np.array(prof["node"]) != "step"] < steps[1])
     # the law itself: 4 (h / 10)^0.14, nodes 1.9 % apart (within 2e-5), from 300 deg
     np.testing.assert_allclose(prof["speed_mps"][1:], 4.0 * (h[1:] / 10.0) ** 0.14, rtol=1e-4)
     assert prof["speed_mps"][0] == 0.0
@@ -294,3 +296,76 @@ def test_no_apogee_no_coverage_check_and_analytic_never():
     block = windinfo.describe(inputs, math.nan)  # e.g. a rocket that never lifts off
     assert block["warnings"] == [] and block["profile"]["height_agl_m"][-1] == 3000.0
     assert windinfo.coverage_warning(block, 1e6) is None
+
+
+# --- the profile sampled where it changes (issue 23 item 3) -----------------------------------
+
+def _flown_on_the_grid(inputs, top):
+    """The environment's own table (what the engine flies) on its 1 m grid, to ``top``."""
+    grid = inputs.env.grid()
+    keep = grid <= top
+    return grid[keep], inputs.env.table[4][keep], inputs.env.table[5][keep]
+
+
+def _chord(prof, z):
+    """The recorded profile between its heights as the report draws it: components linear."""
+    e, n = components_from(np.array(prof["speed_mps"]), np.array(prof["from_deg"]))
+    h = np.array(prof["height_agl_m"])
+    return np.interp(z, h, e), np.interp(z, h, n)
+
+
+def test_power_law_profile_has_the_reference_and_the_ground_ladder():
+    """The site's own reference wind (4 m/s at 10 m) is a recorded height, and near the ground
+    the heights follow 1, 2, 5, 10, 20, 50 m below the first even step."""
+    block = windinfo.describe(runner.load_inputs(ROCKET, AKSARAY), 3000.0)
+    prof = block["profile"]
+    h = prof["height_agl_m"]
+    assert h[:8] == [0.0, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0]
+    assert prof["speed_mps"][h.index(10.0)] == pytest.approx(4.0, rel=1e-4)
+    nodes = dict(zip(h, prof["node"]))
+    assert nodes[10.0] == "reference" and nodes[5.0] == "ground" and nodes[0.0] == nodes[100.0] == "step"
+
+
+def test_power_law_reference_off_the_ladder_is_recorded(tmp_path):
+    site = site_file(tmp_path, 38.4, 33.7, 919, wind='model = "power_law"\nspeed_mps = 6.0\n'
+                     'reference_height_m = 33.0\nexponent = 0.2\nfrom_deg = 90')
+    prof = windinfo.describe(runner.load_inputs(ROCKET, site), 3000.0)["profile"]
+    i = prof["height_agl_m"].index(33.0)
+    assert prof["node"][i] == "reference" and prof["speed_mps"][i] == pytest.approx(6.0, rel=1e-4)
+
+
+@pytest.mark.parametrize("wind_file, tol", [(None, 0.065), (DATA / "hisar-september.csv", 1e-6),
+                                            (SOUNDING, 2e-3)],
+                         ids=["power-law", "csv", "sounding"])
+def test_recorded_profile_draws_the_flown_wind_not_a_chord(wind_file, tol):
+    """Interpolated between its recorded heights (as the report's plot draws it), the profile
+    is the engine's own 1 m table within ``tol`` at every metre from the pad to its top: the
+    power law's curve within 0.065 m/s (0.059 on the chord from 20 to 50 m), a wind file's
+    levels exactly (the 1 m grid aside). Before, the power law was drawn as a chord from 0 to
+    100 m (3.4 m/s off at 10 m)."""
+    site = SPACEPORT if wind_file == SOUNDING else AKSARAY
+    inputs = runner.load_inputs(ROCKET, site, wind_file)
+    prof = windinfo.describe(inputs, 3000.0)["profile"]
+    z, e, n = _flown_on_the_grid(inputs, prof["height_agl_m"][-1])
+    ce, cn = _chord(prof, z)
+    assert np.max(np.hypot(ce - e, cn - n)) < tol
+
+
+def test_every_data_level_in_the_table_is_recorded():
+    inputs = runner.load_inputs(ROCKET, SPACEPORT, SOUNDING)
+    prof = windinfo.describe(inputs, 3000.0)["profile"]
+    h = np.array(prof["height_agl_m"])
+    levels = inputs.env.wind.altitude_agl_m
+    inside = levels[(levels >= 0) & (levels <= h[-1])]
+    assert inside.size >= 3
+    for level in inside:
+        i = int(np.argmin(np.abs(h - level)))
+        assert h[i] == pytest.approx(level, abs=1e-9) and prof["node"][i] == "data"
+    assert np.all(np.diff(h) > 0)
+
+
+def test_constant_wind_keeps_its_even_steps(tmp_path):
+    site = site_file(tmp_path, 38.4, 33.7, 919, wind='model = "constant"\nspeed_mps = 5\nfrom_deg = 10')
+    prof = windinfo.describe(runner.load_inputs(ROCKET, site), 3000.0)["profile"]
+    h = np.array(prof["height_agl_m"])
+    assert np.all(np.diff(h) == 100.0) and set(prof["node"]) == {"step"}

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dispersion import export, rundir, stats, wind
+from dispersion import export, rundir, stats, wind, windinfo
 from dispersion.report.text import finite, km, nice
 
 __all__ = ["pyplot", "png_bytes", "render_figures", "apogee_figure", "map_figure", "wind_figure", "members_figure",
@@ -246,8 +246,9 @@ def wind_profile(manifest):
     Returns
     -------
     dict with ndarrays ``z`` (height above the pad [m]), ``speed`` [m/s], ``from_deg`` [deg] and,
-    when recorded for the same heights, ``temperature_k`` [K] and ``pressure_pa`` [Pa]; sorted by
-    height, non-finite rows dropped.
+    when recorded for the same heights, ``temperature_k`` [K], ``pressure_pa`` [Pa] and ``node``
+    (why each height is recorded: ``"step"``, ``"ground"``, ``"reference"``, ``"data"``;
+    :func:`dispersion.windinfo.profile_heights`); sorted by height, non-finite rows dropped.
     """
     w = manifest.get("wind")
     prof = w.get("profile") if isinstance(w, dict) else None
@@ -269,6 +270,9 @@ def wind_profile(manifest):
             a = None
         if a is not None and a.shape == z.shape:
             out[key] = a
+    nodes = prof.get("node")
+    if isinstance(nodes, list) and len(nodes) == z.size and all(n in windinfo.NODES for n in nodes):
+        out["node"] = np.array(nodes, dtype=object)
     keep = np.isfinite(z) & np.isfinite(v) & np.isfinite(d)
     if not keep.any():
         return None
@@ -308,14 +312,23 @@ def wind_figure(prof, summary, block):
     """
     plt = pyplot()
     top, apo = wind_top(prof, summary)
-    z = np.linspace(0.0, top, 600)
+    # the recorded heights themselves, so that no change of slope falls between two samples
+    z = np.union1d(np.linspace(0.0, top, 600), prof["z"][(prof["z"] >= 0) & (prof["z"] <= top)])
     speed, frm = _flown_wind(prof, z)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8), sharey=True, layout="constrained")
     a1.plot(speed, z, color="#1f4e8c", lw=1.6)
     nodes = (prof["z"] >= 0) & (prof["z"] <= top)
+    if "node" in prof:  # dots: the wind data's own levels, not the heights sampled between them
+        nodes &= prof["node"] == "data"
     if np.count_nonzero(nodes) <= 80:  # few recorded levels: show them; many draw as a curve
         a1.plot(prof["speed"][nodes], prof["z"][nodes], "o", ms=3, color="#1f4e8c")
         a2.plot(prof["from_deg"][nodes] % 360.0, prof["z"][nodes], "o", ms=3, color="#7a3b00")
+    if "node" in prof:
+        for i in np.nonzero(prof["node"] == "reference")[0]:
+            a1.plot(prof["speed"][i], prof["z"][i], "D", ms=5, color="#1f4e8c")
+            a1.annotate(f"{prof['speed'][i]:.1f} m/s at {prof['z'][i]:g} m (reference)",
+                        (prof["speed"][i], prof["z"][i]), xytext=(6, 4), textcoords="offset points",
+                        fontsize=7.5, color="#1f4e8c")
     calm = speed < 0.05  # no direction in calm air
     a2.plot(frm[~calm], z[~calm], ".", ms=1.6, color="#7a3b00")
     data_top, data_bot = finite(block.get("top_agl_m")), finite(block.get("bottom_agl_m"))

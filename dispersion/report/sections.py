@@ -274,18 +274,43 @@ def boundary_html(site):
             "lines in the pad's East-North plane, where the landings are tested against it.</p>")
 
 
+#: the wind table's rows at most from the wind data's own levels, and from the even steps
+WIND_DATA_ROWS = 30
+WIND_STEP_ROWS = 20
+
+
+def _nearest(z, candidates, count, top):
+    """Indices among ``candidates`` of the nodes nearest ``count`` evenly spaced heights from
+    the pad to ``top`` (all of them when there are few)."""
+    if candidates.size <= count:
+        return set(candidates.tolist())
+    zi = z[candidates]
+    return {int(candidates[np.argmin(np.abs(zi - h))]) for h in np.linspace(0.0, min(top, zi[-1]), count)}
+
+
 def _wind_rows(prof, top):
-    """Indices of ~20 profile nodes from the pad to ``top``: the node nearest each of 20 evenly
-    spaced heights (all nodes when there are few), plus the last node below the pad, if any."""
+    """Indices of the profile nodes the wind table shows, from the pad to ``top``, plus the last
+    node below the pad and the first above ``top``, if any.
+
+    With ``node`` labels (:func:`dispersion.windinfo.profile_heights`): every height near the
+    ground and the reference height, the wind data's levels (at most :data:`WIND_DATA_ROWS`) and
+    every k-th even step (k making about :data:`WIND_STEP_ROWS` rows in all, at least 8 steps). Without them (older runs):
+    the node nearest each of 20 evenly spaced heights (all nodes when there are at most 25)."""
     z = prof["z"]
     inside = np.nonzero((z >= 0) & (z <= top))[0]
     picks = set()
-    if inside.size <= 25:
+    if "node" in prof:
+        node = prof["node"][inside]
+        picks.update(inside[(node == "ground") | (node == "reference")].tolist())
+        picks |= _nearest(z, inside[node == "data"], WIND_DATA_ROWS, top)
+        steps = inside[node == "step"]
+        if steps.size:  # every k-th even step from the pad (and the last when nothing is above)
+            k = max(1, math.ceil(steps.size / max(WIND_STEP_ROWS - len(picks), 8)))
+            picks.update(steps[::k].tolist() + ([] if np.any(z > top) else [int(steps[-1])]))
+    elif inside.size <= 25:
         picks.update(inside.tolist())
     else:
-        zi = z[inside]
-        for h in np.linspace(0.0, min(top, zi[-1]), 20):
-            picks.add(int(inside[np.argmin(np.abs(zi - h))]))
+        picks |= _nearest(z, inside, 20, top)
     below = np.nonzero(z < 0)[0]
     if below.size:
         picks.add(int(below[-1]))
@@ -339,10 +364,14 @@ def wind_html(manifest, site, summary, figs):
     if prof is None:
         out.append(f"<p>The wind profile flown is {NOT_RECORDED}.</p>")
         return "".join(out)
+    labelled = "node" in prof
     if "wind_profile" in figs:
+        how = ("components interpolated linearly between the heights recorded in the manifest: the wind data's "
+               "levels (dots), the reference height of a power law (diamond), finer steps near the ground"
+               if labelled else
+               "components interpolated linearly between the levels recorded in the manifest, dots when few")
         out.append(f"<figure>{img('wind_profile', figs['wind_profile'], 'wind profile flown')}<figcaption>"
-                   "Nominal wind speed and the direction it blows from against height above the pad, as flown "
-                   "(components interpolated linearly between the levels recorded in the manifest, dots when few); "
+                   f"Nominal wind speed and the direction it blows from against height above the pad, as flown ({how}); "
                    "red dashed: the highest apogee of the run; shaded: outside the wind data, where the engine holds "
                    "its end value. Each rocket scales and turns this profile by its wind uncertainties (and adds "
                    "turbulence when configured).</figcaption></figure>")
@@ -358,16 +387,59 @@ def wind_html(manifest, site, summary, figs):
             mark = " (below the pad)"
         elif apo is not None and z > apo and (i == 0 or prof["z"][i - 1] <= apo):
             mark = " (above the highest apogee)"
-        body.append(f"<tr><td>{z:,.0f}{mark}</td><td>{prof['speed'][i]:.1f}</td><td>{prof['from_deg'][i] % 360:.0f}</td>"
+        if labelled and prof["node"][i] == "reference":
+            mark += " (reference height)"
+        height = f"<b>{_height(z)}</b>" if labelled and prof["node"][i] == "data" else _height(z)
+        body.append(f"<tr><td>{height}{mark}</td><td>{prof['speed'][i]:.1f}</td><td>{_from(prof, i)}</td>"
                     + (f"<td>{prof['temperature_k'][i]:.1f}</td>" if has_t else "")
                     + (f"<td>{prof['pressure_pa'][i] / 100:.1f}</td>" if has_p else "") + "</tr>")
     out.append(f"<table>{head}{''.join(body)}</table>")
     n_nodes = int(prof["z"].size)
-    out.append(f"<p>{len(body)} of the profile's {n_nodes:,} levels: those from the pad to 15 % above the highest "
-               "apogee (thinned to the nearest of 20 evenly spaced heights when there are more than 25), and the "
-               "nearest level on either side of that range.</p>" if len(body) < n_nodes else
-               f"<p>All {n_nodes} levels of the profile.</p>")
+    if labelled:
+        out.append(f"<p>{len(body)} of the {n_nodes:,} heights recorded, from the pad to 15 % above the highest "
+                   f"apogee: {_rows_words(prof, _wind_rows(prof, top), top)}. The plot draws every recorded height; "
+                   "the engine flies the wind on a 1 m table, linear between a wind file's levels and along the "
+                   "curve of a power law.</p>")
+    else:
+        out.append(f"<p>{len(body)} of the profile's {n_nodes:,} levels: those from the pad to 15 % above the highest "
+                   "apogee (thinned to the nearest of 20 evenly spaced heights when there are more than 25), and the "
+                   "nearest level on either side of that range.</p>" if len(body) < n_nodes else
+                   f"<p>All {n_nodes} levels of the profile.</p>")
     return "".join(out)
+
+
+def _from(prof, i):
+    """The from-direction of a table row [deg], or "calm" where the air does not move (a power
+    law at the pad: the direction of no wind is no direction)."""
+    return "calm" if prof["speed"][i] < 0.005 else f"{prof['from_deg'][i] % 360:.0f}"
+
+
+def _height(z):
+    """A table height [m]: whole metres, or one decimal below 10 m when not whole."""
+    return f"{z:.1f}" if abs(z) < 10 and z != round(z) else f"{z:,.0f}"
+
+
+def _rows_words(prof, rows, top):
+    """What the wind table's rows are, in words, e.g. "the pad; 1, 2, 5, 20 and 50 m near the
+    ground; the reference height of the power law (10 m); even steps of 200 m"."""
+    node = prof["node"][rows]
+    z = prof["z"][rows]
+    words = ["the pad"] if z.size and 0.0 in z.tolist() else []
+    ground = [f"{h:g}" for h in z[node == "ground"]]
+    if ground:
+        words.append(f"{', '.join(ground[:-1])} and {ground[-1]} m near the ground" if len(ground) > 1
+                     else f"{ground[0]} m near the ground")
+    for h in z[node == "reference"]:
+        words.append(f"the reference height of the power law ({h:g} m)")
+    data = int(np.count_nonzero((node == "data") & (z >= 0) & (z <= top)))
+    total = int(np.count_nonzero((prof["node"] == "data") & (prof["z"] >= 0) & (prof["z"] <= top)))
+    if data:
+        words.append(("every level of the wind data in that range" if data == total else
+                      f"{data} of the {total:,} levels of the wind data in that range") + " (bold)")
+    steps = np.diff(z[node == "step"])
+    if steps.size:
+        words.append(f"every {float(np.median(steps)):,.0f} m")
+    return "; ".join(words) or "the recorded heights"
 
 
 def inputs_files_html(manifest):

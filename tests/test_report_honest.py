@@ -1,0 +1,80 @@
+"""Nothing a range officer reads may mislead (issue 23, items 3, 5, 6 and 7 in part): the wind
+as flown in the report's table and plot, the embedded demonstration inputs said in the verdict,
+and a weather-member run's span, nominal member and per-member verdicts."""
+
+import copy
+import html
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+from dispersion import cli, report
+from dispersion.report import figures
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    """The embedded demonstration inputs (thesis rocket at Aksaray: a 4 m/s power law at 10 m)."""
+    out = tmp_path_factory.mktemp("demo")
+    assert cli.main(["run", "-n", "20", "--seed", "3", "--out", str(out), "--run-id", "d"]) == 0
+    run = out / "d"
+    return (run, json.loads((run / "manifest.json").read_text()),
+            json.loads((run / "summary.json").read_text()), (run / "report.html").read_text())
+
+
+def _wind_table(text):
+    """The wind flown table's rows as lists of cell texts (the table after "Wind flown")."""
+    part = text[text.index("<h3>Wind flown</h3>"):]
+    table = re.search(r"<table><tr><th>height above pad \[m\]</th>.*?</table>", part).group(0)
+    rows = re.findall(r"<tr>(<td.*?)</tr>", table)
+    return [[html.unescape(re.sub(r"<[^>]+>", "", c)) for c in re.findall(r"<td[^>]*>(.*?)</td>", r)]
+            for r in rows]
+
+
+# --- item 3: the wind table and plot -----------------------------------------------------------
+
+def test_wind_table_shows_the_reference_wind_and_the_ground(demo_run):
+    """4 m/s at 10 m is in the table, and the rows near the ground step 0, 1, 2, 5, 10, 20, 50 m,
+    not 0 then 100 m."""
+    _, manifest, _, text = demo_run
+    rows = _wind_table(text)
+    heights = [r[0] for r in rows]
+    assert heights[:7] == ["0", "1", "2", "5", "10 (reference height)", "20", "50"], heights
+    ref = rows[4]
+    assert ref[1] == "4.0" and ref[2] == "300"
+    assert 15 <= len(rows) <= 45  # printable
+    assert "the reference height of the power law" in text
+
+
+def test_wind_plot_draws_the_power_law_not_a_chord(demo_run):
+    """The plotted speed below 100 m follows 4 (h / 10)^0.14 (within 0.07 m/s: the recorded
+    heights' chords), not a straight line from 0 at the pad to 5.5 m/s at 100 m."""
+    _, manifest, summary, _ = demo_run
+    prof = figures.wind_profile(manifest)
+    fig = figures.wind_figure(prof, summary, manifest["wind"])
+    line = fig.axes[0].lines[0]
+    speed, z = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
+    figures.pyplot().close(fig)
+    near = (z >= 1.0) & (z <= 100.0)
+    assert near.sum() >= 10
+    np.testing.assert_allclose(speed[near], 4.0 * (z[near] / 10.0) ** 0.14, atol=0.07)
+
+
+def test_old_profile_without_nodes_still_renders(demo_run, tmp_path):
+    """A run recorded before ``profile["node"]`` (even steps only) still gets its table and plot."""
+    src, manifest, summary, _ = demo_run
+    run = tmp_path / "old"
+    shutil.copytree(src, run)
+    m = copy.deepcopy(manifest)
+    prof = m["wind"]["profile"]
+    keep = [i for i, n in enumerate(prof.pop("node")) if n == "step"]
+    for k in ("height_agl_m", "speed_mps", "from_deg"):
+        prof[k] = [prof[k][i] for i in keep]
+    (run / "manifest.json").write_text(json.dumps(m))
+    text = report.write_report(run, summary, exports=False).read_text()
+    heights = [r[0] for r in _wind_table(text)]
+    assert heights[0] == "0" and float(heights[1].replace(",", "")) >= 100 and "fig-wind_profile" in text
+    assert "reference height" not in "".join(heights)
