@@ -422,7 +422,9 @@ def test_report_shows_injected_wind_margins_warnings(real_run, tmp_path):
     # warnings near the top, deduplicated, from the manifest, the summary and the wind record
     box = re.search(r"<div class='inputwarn'><b>Input warnings.*?</div>", text).group(0)
     items = re.findall(r"<li>(.*?)</li>", box)
-    assert items == ["station 17130 is 185 km from the site Ankara Central", "manifest only", "summary only"]
+    # the real run flew the embedded demonstration inputs: said first (issue 23 item 5)
+    assert items[0].startswith("This run flew the embedded demonstration rocket and site")
+    assert items[1:] == ["station 17130 is 185 km from the site Ankara Central", "manifest only", "summary only"]
     assert text.index("class='inputwarn'") < text.index("<h2>Run</h2>")
     assert text.index('class="verdict') < text.index("class='inputwarn'")
 
@@ -454,6 +456,8 @@ def test_old_manifest_renders_with_not_recorded_lines(real_run, tmp_path):
     (run / "manifest.json").write_text(json.dumps(m))
     s = stats.read_summary(src)
     s.pop("warnings", None)
+    for key in ("rocket", "site"):
+        s[key].pop("default", None)
     for blk in s["landing"].values():
         blk.pop("boundary_margin_m", None)
     text = report.write_report(run, s, exports=False).read_text()

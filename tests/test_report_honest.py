@@ -78,3 +78,74 @@ def test_old_profile_without_nodes_still_renders(demo_run, tmp_path):
     heights = [r[0] for r in _wind_table(text)]
     assert heights[0] == "0" and float(heights[1].replace(",", "")) >= 100 and "fig-wind_profile" in text
     assert "reference height" not in "".join(heights)
+
+
+# --- item 5: the embedded demonstration inputs ----------------------------------------------------
+
+def _verdict(text):
+    return re.search(r'<div class="verdict [a-z]+">.*?</div>', text, re.S).group(0)
+
+
+def _rerender(src, tmp_path, manifest, summary, edit):
+    """The run copied, its manifest and summary passed through ``edit(m, s)``, the report again."""
+    run = tmp_path / "copy"
+    shutil.copytree(src, run)
+    m, s = copy.deepcopy(manifest), copy.deepcopy(summary)
+    edit(m, s)
+    (run / "manifest.json").write_text(json.dumps(m))
+    return report.write_report(run, s, exports=False).read_text()
+
+
+def test_demonstration_inputs_are_said_in_the_verdict_and_the_warnings(demo_run):
+    _, manifest, summary, text = demo_run
+    assert manifest["rocket"]["default"] and manifest["site"]["default"]
+    verdict = _verdict(text)
+    assert "DEMONSTRATION INPUTS" in verdict
+    assert "the embedded demonstration rocket and site" in verdict
+    assert "not a real rocket&#x27;s or range&#x27;s" in verdict
+    assert "Input warnings: none" not in text and "Input warnings: not recorded" not in text
+    box = re.search(r"<div class='inputwarn'><b>Input warnings.*?</div>", text).group(0)
+    first = re.findall(r"<li>(.*?)</li>", box)[0]
+    assert "embedded demonstration rocket and site" in first
+    assert "boundary" in first and "parachutes" in first and "dry mass" in first
+
+
+def test_own_inputs_get_no_demonstration_words(demo_run, tmp_path):
+    src, manifest, summary, _ = demo_run
+
+    def own(m, s):
+        for d in (m["rocket"], m["site"], s["rocket"], s["site"]):
+            d["default"] = False
+        m["warnings"], s["warnings"], m["wind"]["warnings"] = [], [], []
+
+    text = _rerender(src, tmp_path, manifest, summary, own)
+    assert "DEMONSTRATION" not in text and "demonstration" not in _verdict(text)
+    assert "Input warnings: none." in text
+
+
+def test_a_demonstration_site_alone_is_said(demo_run, tmp_path):
+    src, manifest, summary, _ = demo_run
+
+    def site_only(m, s):
+        m["rocket"]["default"] = s["rocket"]["default"] = False
+
+    text = _rerender(src, tmp_path, manifest, summary, site_only)
+    verdict = _verdict(text)
+    assert "the embedded demonstration site" in verdict and "rocket and site" not in verdict
+    assert "range boundary" in verdict and "dry mass" not in verdict
+
+
+def test_old_run_of_demonstration_inputs_still_says_so(demo_run, tmp_path):
+    """A run recorded before its input warnings were: the demonstration inputs are still said."""
+    src, manifest, summary, _ = demo_run
+
+    def old(m, s):
+        m.pop("warnings")
+        m["wind"].pop("warnings")
+        s.pop("warnings")
+
+    text = _rerender(src, tmp_path, manifest, summary, old)
+    box = re.search(r"<div class='inputwarn'><b>Input warnings.*?</div>", text).group(0)
+    items = re.findall(r"<li>(.*?)</li>", box)
+    assert items[0].startswith("This run flew the embedded demonstration rocket and site")
+    assert items[1] == "Other input warnings: not recorded for this run (written by an older version)."

@@ -4,22 +4,60 @@ from dispersion import export, stats
 from dispersion.flight import SCENARIOS
 from dispersion.report.text import NOT_RECORDED, escape, img, num
 
-__all__ = ["verdict_html", "scenario_html", "ellipse_table", "sensitivity_html"]
+__all__ = ["verdict_html", "demonstration_inputs", "scenario_html", "ellipse_table", "sensitivity_html"]
+
+# what of the embedded demonstration inputs is ours, not a real rocket's or range's
+_DEMO_PARTS = {"rocket": ("parachutes", "dry mass"), "site": ("range boundary", "wind")}
 
 
-def verdict_html(summary, max_outside):
-    """The verdict box: GO, NO-GO or NO VERDICT (no boundary), with the criterion and the reasons."""
+def _is_default(manifest, summary, what):
+    """Whether the run flew the embedded default ``what`` ("rocket" or "site"): the manifest's
+    ``default``, else the summary's copy of it."""
+    for record in ((manifest or {}).get(what), (summary or {}).get(what)):
+        if isinstance(record, dict) and record.get("default") is not None:
+            return bool(record["default"])
+    return False
+
+
+def demonstration_inputs(manifest, summary):
+    """One sentence when the run flew the embedded demonstration rocket or site (the inputs
+    ``dispersion run`` takes when none is given: ``manifest["rocket"]["default"]``,
+    ``manifest["site"]["default"]``), else None. Plain text, not escaped."""
+    which = [w for w in ("rocket", "site") if _is_default(manifest, summary, w)]
+    if not which:
+        return None
+    paths = [str(((manifest or {}).get(w) or {}).get("path") or ((summary or {}).get(w) or {}).get("path") or "")
+             for w in which]
+    paths = [p for p in paths if p]
+    parts = [x for w in which for x in _DEMO_PARTS[w]]
+    listed = f"{', '.join(parts[:-1])} and {parts[-1]}"
+    return (f"This run flew the embedded demonstration {' and '.join(which)}"
+            + (f" ({', '.join(paths)})" if paths else "")
+            + f", which dispersion ships as an example: {'their' if len(which) > 1 else 'its'} "
+            f"{listed} are made up for the demonstration, not a real rocket's or range's, so this "
+            f"verdict says nothing about a real launch. Give your own {' and '.join(which)} file{'s' if len(which) > 1 else ''} "
+            f"(dispersion run ROCKET.toml SITE.toml).")
+
+
+def verdict_html(summary, max_outside, manifest=None):
+    """The verdict box: GO, NO-GO or NO VERDICT (no boundary), with the criterion and the reasons;
+    headed by what the run flew when that was the embedded demonstration inputs
+    (:func:`demonstration_inputs`)."""
     code, lines = stats.verdict(summary, max_outside)
     crit = (f"Criterion: in every scenario, the one-sided 95 % upper confidence bound on the probability "
             f"of landing outside the range boundary must not exceed {max_outside:.1e}.")
     detail = "<br>".join(escape(x) for x in lines if not x.startswith("GO:"))
+    demo = demonstration_inputs(manifest, summary)
+    demo = f"<small><b>DEMONSTRATION INPUTS.</b> {escape(demo)}</small>" if demo else ""
     if code == 0:
-        return f'<div class="verdict go">GO: landing outside the range boundary is demonstrated unlikely<small>{escape(crit)}<br>{detail}</small></div>'
+        return (f'<div class="verdict go">GO: landing outside the range boundary is demonstrated unlikely{demo}'
+                f'<small>{escape(crit)}<br>{detail}</small></div>')
     if code == 2:
-        return ('<div class="verdict noboundary">NO VERDICT: no range boundary given<small>The site file has no '
+        return (f'<div class="verdict noboundary">NO VERDICT: no range boundary given{demo}<small>The site file has no '
                 "<code>[range] boundary_deg</code>: the probability of landing outside the range was not computed. "
                 "Judge the maps and distances below against the range by hand.</small></div>")
-    return f'<div class="verdict nogo">NO-GO: landing outside the range boundary is not shown unlikely enough<small>{escape(crit)}<br>{detail}</small></div>'
+    return (f'<div class="verdict nogo">NO-GO: landing outside the range boundary is not shown unlikely enough{demo}'
+            f'<small>{escape(crit)}<br>{detail}</small></div>')
 
 
 def ellipse_table(blk, with_latlon=True):

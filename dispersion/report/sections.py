@@ -10,6 +10,7 @@ import numpy as np
 from dispersion import config, stats
 from dispersion import motor as motor_mod
 from dispersion.report.figures import wind_profile, wind_top
+from dispersion.report.scenarios import demonstration_inputs
 from dispersion.report.text import (
     NOT_RECORDED,
     as_written,
@@ -460,13 +461,15 @@ def inputs_files_html(manifest):
 
 
 def _input_warnings(manifest, summary):
-    """Input warnings from the manifest, the summary and the wind record, in order, deduplicated;
-    None when none of them is recorded (older runs)."""
+    """Input warnings: that the run flew the embedded demonstration inputs, if it did, then those
+    from the manifest, the summary and the wind record, in order, deduplicated; None when none of
+    them is recorded (older runs)."""
+    demo = demonstration_inputs(manifest, summary)
     sources = [manifest.get("warnings"), summary.get("warnings"), (manifest.get("wind") or {}).get("warnings")
                if isinstance(manifest.get("wind"), dict) else None]
     if all(x is None for x in sources):
-        return None
-    seen, out = set(), []
+        return None if demo is None else [demo, f"Other input warnings: {NOT_RECORDED}."]
+    seen, out = set(), [demo] if demo else []
     for src in sources:
         for w in src or []:
             if str(w) not in seen:
