@@ -19,7 +19,11 @@ Bounds: with a fixed ``n``, the one-sided 95 % Clopper-Pearson bound (``bound =
 "clopper-pearson"``). With ``until_decided`` a cell flies chunk after chunk until
 :func:`dispersion.sequential.decide` settles it, or ``n`` is reached, and ``upper_95`` is the
 anytime-valid confidence-sequence bound at alpha / (number of scenarios) (``bound =
-"anytime-valid"``), valid under that optional stopping.
+"anytime-valid"``), valid under that optional stopping. A NO-GO that is the number of rockets
+rather than the wind says so in the ``notes`` (as ``run`` and ``check`` do): cells with no
+rocket outside, with the ``n`` that zero outside needs (:func:`zero_outside_needs`), and with
+``until_decided`` the cells not settled at ``n``. Bounds are printed to 3 significant figures
+(:func:`bound_text`), a limit at the grid's top speed as not reached (:func:`limit_text`).
 
 Margins: ``margin_99_m`` is the signed distance from the scenario's 99 % containment ellipse
 (``stats.ellipse_block``, the same ellipse as ``summary.json``) to the boundary
@@ -230,18 +234,43 @@ def fly_cell(inputs: runner.Inputs, plan: Plan, direction_deg: float, speed_mps:
     for s in scenarios:
         xy = np.concatenate(points[s]) if points[s] else np.zeros((0, 2))
         k = outside[s]
-        if plan.until_decided:
-            upper = float(sequential.confidence_sequence(k, n, plan.alpha / len(scenarios),
-                                                         plan.max_outside)[1])
-            go = upper < plan.max_outside
-        else:
-            upper = stats.clopper_pearson_upper(k, n)
-            go = upper <= plan.max_outside
+        upper, go = cell_bound(k, n, plan, len(scenarios))
         blocks[s] = {"n": n, "outside_count": k, "probability": k / n, "upper_95": upper,
                      "go": bool(go), **_ellipse_margin(xy, poly, site_cfg)}
     go = all(b["go"] for b in blocks.values())
     return {"direction_deg": float(direction_deg), "speed_mps": float(speed_mps), "n": n,
             "decision": decision, "go": go, "scenarios": blocks}
+
+
+def cell_bound(k: int, n: int, plan: Plan, n_scenarios: int) -> tuple[float, bool]:
+    """One scenario's 95 % upper bound on P(outside) after ``k`` of ``n`` rockets counted
+    outside, and whether it is GO: Clopper-Pearson's at most ``plan.max_outside`` with a fixed
+    ``n``; with ``until_decided`` the anytime-valid bound at alpha / ``n_scenarios``, below it
+    (as :func:`dispersion.sequential.decide` settles GO)."""
+    if plan.until_decided:
+        upper = float(sequential.confidence_sequence(k, n, plan.alpha / n_scenarios,
+                                                     plan.max_outside)[1])
+        return upper, upper < plan.max_outside
+    upper = stats.clopper_pearson_upper(k, n)
+    return upper, upper <= plan.max_outside
+
+
+def zero_outside_needs(plan: Plan, n_scenarios: int) -> int:
+    """The smallest ``n`` at which a cell with no rocket outside is GO (:func:`cell_bound`):
+    with a fixed ``n`` the N of ``dispersion check``'s "too few rockets" hint (2995 at 1e-3),
+    with ``until_decided`` the anytime-valid bound's (about 6,100 at 1e-3 for three scenarios).
+    Both bounds fall as ``n`` grows with none outside: doubling, then bisection."""
+    def go(n):
+        return cell_bound(0, n, plan, n_scenarios)[1]
+
+    hi = 1
+    while not go(hi):
+        hi *= 2
+    lo = hi // 2  # not GO (or 0)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if go(mid) else (mid, hi)
+    return hi
 
 
 def _ellipse_margin(xy: np.ndarray, poly, site_cfg: dict) -> dict:
@@ -282,8 +311,48 @@ def max_go_speeds(cells: list[dict], directions, speeds) -> dict[str, float | No
     return out
 
 
+def _where(cells: list[dict], directions) -> str:
+    """Where some cells are, by speed: ``0 m/s from every direction; 2 m/s from 0, 30 deg``."""
+    by = {}
+    for c in cells:
+        by.setdefault(c["speed_mps"], []).append(c["direction_deg"])
+    parts = []
+    for s in sorted(by):
+        ds = sorted(by[s])
+        every = len(ds) == len(directions) > 1
+        parts.append(f"{_key(s)} m/s from "
+                     + ("every direction" if every else ", ".join(map(_key, ds)) + " deg"))
+    return "; ".join(parts)
+
+
+def notes(cells: list[dict], plan: Plan, directions, need: int) -> list[str]:
+    """What a NO-GO that is the rockets' number, not the wind, must say (``run`` and ``check``
+    say it too): NO-GO cells with no rocket outside, and ``need`` (:func:`zero_outside_needs`);
+    with ``until_decided`` the cells not settled at ``plan.n``. Empty when there are none."""
+    zero = [c for c in cells if not c["go"]
+            and all(b["outside_count"] == 0 for b in c["scenarios"].values())]
+    hint = f"too few rockets to show it: zero outside needs -n >= {need:,}"
+    if not plan.until_decided:
+        return [f"{len(zero)} NO-GO cell(s) with no rocket outside ({_where(zero, directions)}): "
+                f"{hint}"] if zero else []
+    unsettled = [c for c in cells if c.get("decision") is None and not c["go"]]
+    if not unsettled:
+        return []
+    text = (f"{len(unsettled)} cell(s) not settled after -n {plan.n:,} rockets "
+            f"({_where(unsettled, directions)}), so NO-GO")
+    zero = [c for c in zero if c.get("decision") is None]
+    if zero and len(zero) == len(unsettled):
+        return [f"{text}, with no rocket outside: {hint} (the anytime-valid bound)"]
+    text += "; a larger -n may settle them"
+    if zero:
+        text += (f"; {len(zero)} of them with no rocket outside ({_where(zero, directions)}): "
+                 f"{hint} (the anytime-valid bound)")
+    return [text]
+
+
 def build_result(inputs, plan: Plan, run_id: str, directions, speeds, cells: list[dict]) -> dict:
-    """``limits.json``: the grid, one entry per cell and scenario, the per-direction limits."""
+    """``limits.json``: the grid, one entry per cell and scenario, the per-direction limits,
+    ``zero_outside_needs_n`` and the ``notes`` (:func:`notes`)."""
     by = {(c["direction_deg"], c["speed_mps"]): c for c in cells}
     entries = []
     for d in directions:
@@ -292,6 +361,7 @@ def build_result(inputs, plan: Plan, run_id: str, directions, speeds, cells: lis
             for scen, b in c["scenarios"].items():
                 entries.append({"direction_deg": d, "speed_mps": s, "scenario": scen,
                                 **{k: b[k] for k in CELL_KEYS[3:]}})
+    need = zero_outside_needs(plan, len(inputs.vehicle.scenarios))
     return {
         "run_id": run_id, "kind": "limits", "version": __version__,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -309,7 +379,10 @@ def build_result(inputs, plan: Plan, run_id: str, directions, speeds, cells: lis
         "max_go_speed_mps": max_go_speeds(cells, directions, speeds),
         "max_go_speed_definition": "the largest speed of the grid that is GO in every scenario "
                                    "with every smaller speed of the grid GO too; null when the "
-                                   "smallest speed is NO-GO",
+                                   "smallest speed is NO-GO; the grid's top speed means the "
+                                   "limit was not reached: every speed flown is GO",
+        "zero_outside_needs_n": need,
+        "notes": notes(cells, plan, directions, need),
     }
 
 
@@ -325,121 +398,150 @@ def _table(result: dict) -> pa.Table:
 
 
 def _worst(result: dict) -> dict:
-    """Per (direction, speed): [GO in every scenario, the largest upper bound]."""
+    """Per (direction, speed): [GO in every scenario, the largest upper bound, the smallest 99 %
+    ellipse margin [m] (None without one)]."""
     worst = {}
     for e in result["cells"]:
-        key = (e["direction_deg"], e["speed_mps"])
-        w = worst.setdefault(key, [True, 0.0])
+        w = worst.setdefault((e["direction_deg"], e["speed_mps"]), [True, 0.0, None])
         w[0] &= e["go"]
         w[1] = max(w[1], e["upper_95"])
+        if e["margin_99_m"] is not None:
+            w[2] = e["margin_99_m"] if w[2] is None else min(w[2], e["margin_99_m"])
     return worst
+
+
+def bound_text(upper: float, threshold: float) -> str:
+    """An upper bound as the table and the page print it: 3 significant figures (``9.98e-04``),
+    or as many more as it takes not to print the threshold itself for a bound that is not it
+    (``1.0004e-03`` against 1e-3), so that a bound never reads as the threshold."""
+    for digits in range(2, 17):
+        text = f"{upper:.{digits}e}"
+        if upper == threshold or float(text) != threshold:
+            break
+    return text
+
+
+def limit_text(limit: float | None, speeds) -> str:
+    """A direction's limit [m/s] as printed: ``8``, ``none``, or ``12 (grid top: not reached)``
+    when it is the grid's top speed (GO up to the fastest wind flown; the limit lies above)."""
+    if limit is None:
+        return "none"
+    return _key(limit) + (" (grid top: not reached)" if limit == max(speeds) else "")
 
 
 def format_table(result: dict) -> str:
     """The printed table: a row per direction, a column per speed, GO / NO and the worst
-    scenario's upper bound, then the direction's limit."""
+    scenario's upper bound (:func:`bound_text`), then the direction's limit
+    (:func:`limit_text`), and the notes (:func:`notes`)."""
     worst = _worst(result)
+    mo = result["max_outside"]
     head = (f"{'from [deg]':>10} | " + " | ".join(f"{_key(s) + ' m/s':>11}"
                                                   for s in result["speeds_mps"])
             + " | limit [m/s]")
     lines = [f"launch-commit wind limits: {result['rocket']} at {result['site']}, "
-             f"P(outside) {result['bound']} 95 % upper bound <= {result['max_outside']:g} in "
+             f"P(outside) {result['bound']} 95 % upper bound <= {mo:g} in "
              f"every scenario ({', '.join(result['scenarios'])})", head, "-" * len(head)]
     for d in result["directions_deg"]:
         row = []
         for s in result["speeds_mps"]:
-            go, up = worst[(d, s)]
-            row.append(f"{'GO' if go else 'NO'} {up:8.2e}")
-        limit = result["max_go_speed_mps"][_key(d)]
-        lines.append(f"{_key(d):>10} | " + " | ".join(row) + " | "
-                     + ("none" if limit is None else _key(limit)))
-    lines.append("limit: the largest speed that is GO with every smaller speed GO too; "
-                 "the bound shown is the worst scenario's")
+            go, up, _ = worst[(d, s)]
+            row.append(f"{('GO ' if go else 'NO ') + bound_text(up, mo):>11}")
+        limit = limit_text(result["max_go_speed_mps"][_key(d)], result["speeds_mps"])
+        lines.append(f"{_key(d):>10} | " + " | ".join(row) + " | " + limit)
+    lines.append("limit: the largest speed that is GO with every smaller speed GO too (grid top: "
+                 "GO up to the fastest wind flown); the bound shown is the worst scenario's")
+    lines += [f"note: {x}" for x in result.get("notes", [])]
     return "\n".join(lines)
 
 
 # ---------------------------------------------------------------------------------------------
 # the HTML page
 
+#: The most a cell reaches on the map from its own wind, half the default grid's steps: the
+#: default grid fills the disc, a coarser one leaves blank the winds that were not flown.
+SECTOR_HALF_DEG = 15.0  # [deg]
+RING_HALF_MPS = 1.0  # [m/s]
 
-def _edges(values, circular: bool, default_half: float):
-    """Lower and upper edge of each grid value: half-way to its neighbours."""
+
+def _extent(values, circular: bool, cap: float):
+    """Lower and upper edge of each grid value's cell on the map: half-way to its neighbours
+    (round the circle for directions), at most ``cap`` from the value, speeds not below 0."""
     v = np.asarray(values, dtype=float)
-    if v.size == 1:
-        lo, hi = v - default_half, v + default_half
-    elif circular:
-        gaps = np.diff(np.concatenate([v, v[:1] + 360.0]))
-        lo = v - np.roll(gaps, 1) / 2
-        hi = v + gaps / 2
+    if circular:
+        gaps = np.diff(np.concatenate([v, v[:1] + 360.0])) / 2
+        below, above = np.roll(gaps, 1), gaps
     else:
-        mids = (v[1:] + v[:-1]) / 2
-        lo = np.concatenate([[v[0] - (v[1] - v[0]) / 2], mids])
-        hi = np.concatenate([mids, [v[-1] + (v[-1] - v[-2]) / 2]])
-    if not circular:
-        lo = np.maximum(lo, 0.0)
-    return lo, hi
+        gaps = np.diff(v) / 2
+        below, above = np.concatenate([[cap], gaps]), np.concatenate([gaps, [cap]])
+    lo, hi = v - np.minimum(below, cap), v + np.minimum(above, cap)
+    return (lo, hi) if circular else (np.maximum(lo, 0.0), hi)
 
 
-def polar_figure(result: dict) -> bytes:
-    """PNG: polar heat map, angle = direction the wind blows from (north up, clockwise), radius
-    = speed, colour = worst scenario's upper bound on P(outside) (log scale); the GO region is
-    outlined in black and NO-GO cells are marked with a cross."""
+def _touch(a: float, b: float) -> bool:
+    """Whether two directions [deg] are the same edge on the circle."""
+    return math.isclose((a - b + 180.0) % 360.0 - 180.0, 0.0, abs_tol=1e-9)
+
+
+def polar_figure(result: dict):
+    """The polar heat map (a matplotlib Figure): angle = direction the wind blows from (north
+    up, clockwise), radius = speed, colour = worst scenario's upper bound on P(outside) (log
+    scale, the threshold marked on the colour bar). Only the flown cells are drawn, each over
+    the winds nearer its own than its neighbours' and at most :data:`SECTOR_HALF_DEG` and
+    :data:`RING_HALF_MPS` from it; the rest stays blank. The GO region is outlined in black
+    and NO-GO cells are marked with a cross."""
     plt = report_mod.pyplot()
     from matplotlib.colors import LogNorm  # delayed: with pyplot, only when a figure is drawn
 
-    dirs, speeds = result["directions_deg"], result["speeds_mps"]
+    dirs, speeds, mo = result["directions_deg"], result["speeds_mps"], result["max_outside"]
     worst = _worst(result)
-    dlo, dhi = _edges(dirs, True, 15.0)
-    slo, shi = _edges(speeds, False, 1.0)
-    values = [w[1] for w in worst.values()]
-    vmin = max(min(min(values), result["max_outside"] / 10), 1e-6)
-    norm = LogNorm(vmin=vmin, vmax=max(1.0, vmin * 10))
+    dlo, dhi = _extent(dirs, True, SECTOR_HALF_DEG)
+    slo, shi = _extent(speeds, False, RING_HALF_MPS)
+    vmin = min(max(min(w[1] for w in worst.values()), 1e-6), mo / 10)  # the threshold on the bar
+    norm = LogNorm(vmin=vmin, vmax=1.0)
     cmap = plt.get_cmap("viridis_r")
     fig = plt.figure(figsize=(7.0, 6.2))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
+
+    def go(i, j):
+        return worst[(dirs[i % len(dirs)], speeds[j])][0]
+
     for i, d in enumerate(dirs):
         th = np.radians(np.linspace(dlo[i], dhi[i], 16))
         for j, s in enumerate(speeds):
-            go, up = worst[(d, s)]
-            ax.fill_between(th, slo[j], shi[j], color=cmap(norm(max(up, vmin))), linewidth=0)
-            if not go:
+            ax.fill_between(th, slo[j], shi[j], color=cmap(norm(max(worst[(d, s)][1], vmin))),
+                            linewidth=0)
+            if not go(i, j):
                 ax.plot([math.radians(d)], [(slo[j] + shi[j]) / 2], "x", color="red", ms=6)
-    for i, d in enumerate(dirs):  # outline of the GO region: edges towards NO-GO or the outside
-        for j, s in enumerate(speeds):
-            if not worst[(d, s)][0]:
                 continue
-            th = np.radians(np.linspace(dlo[i], dhi[i], 16))
-            if j == 0 or not worst[(d, speeds[j - 1])][0]:
+            # the GO outline: every edge but one shared with a GO cell touching it
+            if j == 0 or not (go(i, j - 1) and math.isclose(shi[j - 1], slo[j])):
                 ax.plot(th, np.full(th.shape, slo[j]), "k-", lw=1.6)
-            if j == len(speeds) - 1 or not worst[(d, speeds[j + 1])][0]:
+            if j == len(speeds) - 1 or not (go(i, j + 1) and math.isclose(shi[j], slo[j + 1])):
                 ax.plot(th, np.full(th.shape, shi[j]), "k-", lw=1.6)
-            full = len(dirs) > 1 and math.isclose(dhi[-1] - 360.0, dlo[0])
-            for side, nb in ((dlo[i], i - 1), (dhi[i], i + 1)):
-                if full:
-                    nb %= len(dirs)
-                if not 0 <= nb < len(dirs) or len(dirs) == 1 or not worst[(dirs[nb], s)][0]:
-                    ax.plot([math.radians(side)] * 2, [slo[j], shi[j]], "k-", lw=1.6)
+            n = len(dirs)
+            if not (go(i - 1, j) and _touch(dhi[(i - 1) % n], dlo[i])):
+                ax.plot([math.radians(dlo[i])] * 2, [slo[j], shi[j]], "k-", lw=1.6)
+            if not (go(i + 1, j) and _touch(dhi[i], dlo[(i + 1) % n])):
+                ax.plot([math.radians(dhi[i])] * 2, [slo[j], shi[j]], "k-", lw=1.6)
     ax.set_ylim(0, shi[-1] * 1.04)  # room for the GO outline at the outer edge
-    ax.set_title("worst-scenario 95 % upper bound on P(outside)\n(angle: wind from [deg]; "
-                 "radius: surface wind speed [m/s]; black outline: GO; x: NO-GO)", fontsize=9)
+    ax.set_title("worst-scenario 95 % upper bound on P(outside)\nangle: wind from [deg]; "
+                 "radius: surface wind speed [m/s]\nblack outline: GO; x: NO-GO; blank: not "
+                 "flown", fontsize=9)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
-    fig.colorbar(sm, ax=ax, pad=0.1, shrink=0.8, label="P(outside) upper bound")
-    return report_mod.png_bytes(fig)
+    bar = fig.colorbar(sm, ax=ax, pad=0.1, shrink=0.8,
+                       label=f"P(outside) upper bound (red line: the threshold, {mo:g})")
+    bar.ax.axhline(mo, color="red", lw=2)
+    return fig
 
 
 def render_html(result: dict) -> str:
-    """``limits.html``: the polar heat map and a printable GO / NO-GO table (escaped)."""
-    png = base64.b64encode(polar_figure(result)).decode("ascii")
-    worst = {}
-    for e in result["cells"]:
-        key = (e["direction_deg"], e["speed_mps"])
-        w = worst.setdefault(key, [True, 0.0, None])
-        w[0] &= e["go"]
-        w[1] = max(w[1], e["upper_95"])
-        if e["margin_99_m"] is not None:
-            w[2] = e["margin_99_m"] if w[2] is None else min(w[2], e["margin_99_m"])
+    """``limits.html``: the polar heat map, the notes and a printable GO / NO-GO table
+    (escaped)."""
+    png = base64.b64encode(report_mod.png_bytes(polar_figure(result))).decode("ascii")
+    worst = _worst(result)
+    mo = result["max_outside"]
     heads = "".join(f"<th>{report_mod.escape(_key(s))} m/s</th>" for s in result["speeds_mps"])
     rows = []
     for d in result["directions_deg"]:
@@ -448,17 +550,19 @@ def render_html(result: dict) -> str:
             go, up, m = worst[(d, s)]
             mtxt = "" if m is None else f"<br><small>{m:,.0f} m</small>"
             tds.append(f"<td class='{'go' if go else 'no'}'>{'GO' if go else 'NO-GO'}<br>"
-                       f"<small>{up:.1e}</small>{mtxt}</td>")
-        limit = result["max_go_speed_mps"][_key(d)]
+                       f"<small>{bound_text(up, mo)}</small>{mtxt}</td>")
+        limit = limit_text(result["max_go_speed_mps"][_key(d)], result["speeds_mps"])
         rows.append(f"<tr><th>{report_mod.escape(_key(d))}</th>{''.join(tds)}<td><b>"
-                    f"{'none' if limit is None else report_mod.escape(_key(limit)) + ' m/s'}</b></td></tr>")
+                    f"{report_mod.escape(limit)}</b></td></tr>")
+    notes_html = "".join(f"\n<p class='note'><b>Note:</b> {report_mod.escape(x)}.</p>"
+                         for x in result.get("notes", []))
     n_text = (f"up to {result['n']:,} rockets per cell, stopping once settled"
               if result["until_decided"] else f"{result['n']:,} rockets per cell")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>Wind limits: {report_mod.escape(result['rocket'])}</title>
 <style>body{{font-family:sans-serif;max-width:60em;margin:1em auto}}
 table{{border-collapse:collapse}}td,th{{border:1px solid #888;padding:2px 6px;text-align:center}}
-td.go{{background:#d9f2d9}}td.no{{background:#f6d0d0}}
+td.go{{background:#d9f2d9}}td.no{{background:#f6d0d0}}p.note{{background:#fff3cd;padding:4px}}
 @media print{{img{{max-width:100%}}body{{margin:0}}}}</style></head><body>
 <h1>Launch-commit wind limits</h1>
 <p>{report_mod.escape(result['rocket'])} at {report_mod.escape(result['site'])}. Run {report_mod.escape(result['run_id'])},
@@ -466,14 +570,15 @@ dispersion {report_mod.escape(result['version'])}, seed entropy {report_mod.esca
 {report_mod.escape(n_text)}; the same rockets in every cell (common random numbers).</p>
 <p>Wind: {report_mod.escape(result['wind_shape'])}; direction is where the surface wind blows from.
 GO: every scenario's ({report_mod.escape(', '.join(result['scenarios']))}) 95 % upper bound on P(outside)
-({report_mod.escape(result['bound'])}) is at most {report_mod.escape(f"{result['max_outside']:g}")}; a rocket without an ok
-landing counts as outside.</p>
+({report_mod.escape(result['bound'])}) is at most {report_mod.escape(f"{mo:g}")}; a rocket without an ok
+landing counts as outside.</p>{notes_html}
 <img src="data:image/png;base64,{png}" alt="polar heat map of the wind limits">
 <h2>Table</h2>
 <p>Rows: wind from [deg]; columns: surface wind speed. Each cell: GO / NO-GO, the worst
-scenario's upper bound, and the smallest 99 % ellipse margin to the boundary over the scenarios
-(negative: the ellipse crosses it). Limit: {report_mod.escape(result['max_go_speed_definition'])}.</p>
-<table><tr><th>from [deg]</th>{heads}<th>limit</th></tr>
+scenario's upper bound (3 significant figures), and the smallest 99 % ellipse margin to the
+boundary over the scenarios (negative: the ellipse crosses it). Limit:
+{report_mod.escape(result['max_go_speed_definition'])}.</p>
+<table><tr><th>from [deg]</th>{heads}<th>limit [m/s]</th></tr>
 {chr(10).join(rows)}
 </table></body></html>
 """

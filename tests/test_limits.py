@@ -18,7 +18,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from dispersion import cli, config, limits, runner, sequential, stats, wind
+from dispersion import cli, config, limits, report, runner, sequential, stats, wind
 from dispersion.errors import ConfigError
 
 RADIUS_M = 2500.0
@@ -349,3 +349,117 @@ def test_the_printed_resume_command_finishes_the_table(interrupted, tmp_path, ca
     assert cli.main([*argv, "--no-report"]) == 0
     assert "1 cell(s) done, 1 to fly" in capsys.readouterr().err
 
+
+# ---------------------------------------------------------------------------------------------
+# issue 23, item 4: what limits.html and the printed table say
+
+
+@pytest.fixture(scope="module")
+def inputs():
+    return runner.load_inputs()  # the thesis rocket at Aksaray: main, drogue, ballistic
+
+
+def _record(d, s, upper, go, k=0, n=3000, decision=None, scenarios=("main", "drogue",
+                                                                     "ballistic")):
+    block = {"n": n, "outside_count": k, "probability": k / n, "upper_95": upper, "go": go,
+             "margin_99_m": 500.0, "center_east_m": 0.0, "center_north_m": 0.0}
+    return {"direction_deg": d, "speed_mps": s, "n": n, "decision": decision, "go": go,
+            "scenarios": {sc: dict(block) for sc in scenarios}}
+
+
+def _synthetic(inputs, records, *, n=3000, max_outside=1e-3, until_decided=False):
+    """limits.json of made-up cell records (no flight)."""
+    dirs = sorted({r["direction_deg"] for r in records})
+    speeds = sorted({r["speed_mps"] for r in records})
+    plan = limits.Plan(1, n, 1000, "random", max_outside, until_decided)
+    return limits.build_result(inputs, plan, "syn", dirs, speeds, records)
+
+
+def test_bounds_are_printed_to_three_significant_figures(inputs):
+    zero = stats.clopper_pearson_upper(0, 3000)  # 9.98e-4: GO at 1e-3, but not 1e-3
+    result = _synthetic(inputs, [_record(0.0, 0.0, zero, True),
+                                 _record(0.0, 6.0, 1.0004e-3, False, k=1)])
+    page, text = limits.render_html(result), limits.format_table(result)
+    for shown in (page, text):
+        assert "9.98e-04" in shown and "1.0e-03" not in shown
+        # a bound that 3 figures would print as the threshold itself gets the figures it needs
+        assert "1.0004e-03" in shown and "1.00e-03" not in shown
+
+
+def test_a_limit_at_the_top_of_the_grid_says_it_is_not_reached(inputs):
+    records = [_record(d, s, 1e-4, d == 0.0 or s < 12.0, k=0 if d == 0.0 or s < 12 else 99)
+               for d in (0.0, 90.0) for s in (0.0, 6.0, 12.0)]
+    result = _synthetic(inputs, records)
+    assert result["max_go_speed_mps"] == {"0": 12.0, "90": 6.0}
+    rows = {x.split("|")[0].strip(): x.split("|")[-1].strip()
+            for x in limits.format_table(result).splitlines() if x.count("|") == 4}
+    assert rows["0"] == "12 (grid top: not reached)" and rows["90"] == "6"
+    page = limits.render_html(result)
+    assert page.count("12 (grid top: not reached)") == 1 and "<b>6</b>" in page
+
+
+def test_too_few_rockets_is_said_as_check_says_it(inputs):
+    # fixed -n 1000 at 1e-3: NO-GO with none outside; the N check's verdict names
+    summary = {"range": {"boundary": [[0, 0]]}, "scenarios": ["main"], "samples": 1000,
+               "rows": 1000, "landing": {"main": {"n": 1000, "outside_range": {
+                   "count": 0, "n": 1000, "probability": 0.0,
+                   "upper_95": stats.clopper_pearson_upper(0, 1000)}}}}
+    need = int(re.search(r"zero outside needs N >= (\d+)", stats.verdict(summary)[1][0])[1])
+    assert need == 2995
+    upper = stats.clopper_pearson_upper(0, 1000)
+    result = _synthetic(inputs, [_record(0.0, 0.0, upper, False, n=1000),
+                                 _record(90.0, 0.0, upper, False, n=1000),
+                                 _record(0.0, 6.0, 0.01, False, k=3, n=1000),
+                                 _record(90.0, 6.0, 0.01, False, k=3, n=1000)], n=1000)
+    assert result["zero_outside_needs_n"] == need
+    assert len(result["notes"]) == 1
+    note = result["notes"][0]
+    assert "too few rockets to show it: zero outside needs -n >= 2,995" in note
+    assert "2 NO-GO cell(s) with no rocket outside" in note and "0 m/s" in note
+    assert "6 m/s" not in note
+    assert f"note: {note}" in limits.format_table(result)
+    assert report.escape(note) in limits.render_html(result)
+    # --until-decided -n 1000: not settled, NO-GO, none outside; the anytime-valid bound's N
+    up = sequential.confidence_sequence(0, 1000, 0.05 / 3, 1e-3)[1]
+    result = _synthetic(inputs, [_record(0.0, 0.0, up, False, n=1000),
+                                 _record(0.0, 6.0, 0.5, False, k=20, n=40, decision="no-go")],
+                        n=1000, until_decided=True)
+    need = result["zero_outside_needs_n"]
+    assert sequential.confidence_sequence(0, need, 0.05 / 3, 1e-3)[1] < 1e-3
+    assert sequential.confidence_sequence(0, need - 1, 0.05 / 3, 1e-3)[1] >= 1e-3
+    assert 6000 < need < 6200  # "about 6100" (sequential's docstring, README)
+    (note,) = result["notes"]
+    assert "1 cell(s) not settled after -n 1,000 rockets" in note and "0 m/s" in note
+    assert f"zero outside needs -n >= {need:,}" in note and "6 m/s" not in note
+    # GO everywhere, or enough rockets: nothing to note
+    assert _synthetic(inputs, [_record(0.0, 0.0, 1e-4, True)])["notes"] == []
+
+
+def _pixel(rgba, ax, direction_deg, speed_mps):
+    """RGB of the drawn figure (``rgba``, its canvas) at a polar point of ``ax``."""
+    x, y = ax.transData.transform((math.radians(direction_deg), speed_mps))
+    return tuple(rgba[rgba.shape[0] - int(round(y)), int(round(x)), :3])
+
+
+def test_polar_map_draws_only_the_flown_cells(inputs):
+    records = [_record(d, s, 1e-4 if s < 12 else 0.5, s < 12, k=0 if s < 12 else 900)
+               for d in (0.0, 90.0, 180.0, 270.0) for s in (0.0, 6.0, 12.0)]
+    result = _synthetic(inputs, records)
+    fig = limits.polar_figure(result)
+    ax, bar = fig.axes[0], fig.axes[1]
+    white = (255, 255, 255)
+    try:
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        for d, s in ((5.0, 6.3), (95.0, 5.5), (265.0, 12.3), (185.0, 0.6)):
+            assert _pixel(rgba, ax, d, s) != white, (d, s)  # a flown cell is coloured
+        # between the directions and between the speeds flown, and past the top speed: blank
+        # (points off the grid lines, at 45 deg and every 2 m/s)
+        for d, s in ((35.0, 6.5), (130.0, 12.5), (10.0, 3.1), (10.0, 9.1), (100.0, 13.25)):
+            assert _pixel(rgba, ax, d, s) == white, (d, s)
+        assert ax.get_ylim()[1] < 14.0
+        # the threshold is marked on the colour bar
+        marks = [line for line in bar.lines if np.allclose(line.get_ydata(), 1e-3)]
+        assert marks, [line.get_ydata() for line in bar.lines]
+    finally:
+        report.pyplot().close(fig)
