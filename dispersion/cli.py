@@ -138,9 +138,9 @@ def _parser() -> argparse.ArgumentParser:
                         "margins per surface wind direction x speed")
     lm.add_argument("rocket", nargs="?", help="rocket TOML (default: the thesis rocket)")
     lm.add_argument("site", nargs="?", help="site TOML (default: Hisar range, Aksaray)")
-    lm.add_argument("--directions", default="0:330:30", help="directions the surface wind "
+    lm.add_argument("--directions", help="directions the surface wind "
                     "blows from [deg]: start:stop:step or a comma list (default 0:330:30)")
-    lm.add_argument("--speeds", default="0:12:2", help="surface wind speeds [m/s]: "
+    lm.add_argument("--speeds", help="surface wind speeds [m/s]: "
                     "start:stop:step or a comma list (default 0:12:2)")
     lm.add_argument("-n", type=int, help="rockets per cell (default 5000; with "
                     "--until-decided the most per cell, default 20000 in chunks of 1000: GO "
@@ -156,13 +156,14 @@ def _parser() -> argparse.ArgumentParser:
                     "results/)")
     lm.add_argument("--run-id", help="run id (default: limits-, UTC time and a config hash)")
     lm.add_argument("--resume", action="store_true", help="finish the limits run --run-id: "
-                    "cells already in RUN_DIR/cells/ are not flown again")
+                    "cells already in RUN_DIR/cells/ are not flown again; the grid, -n, seed "
+                    "and options left out are the run's, one given must match it")
     lm.add_argument("--wind", help="wind file whose shape the cells fly, turned and scaled to "
                     "each cell's wind at 10 m: CSV profile, Wyoming sounding or NetCDF file")
     lm.add_argument("--wind-time", help="UTC instant flown from a NetCDF --wind file")
-    lm.add_argument("--until-decided", action="store_true", help="fly each cell until go / "
+    lm.add_argument("--until-decided", action="store_true", default=None, help="fly each cell until go / "
                     "no-go is settled at 95%% confidence (anytime-valid), or at -n")
-    lm.add_argument("--max-outside", type=float, default=1e-3, help="largest acceptable 95%% "
+    lm.add_argument("--max-outside", type=float, help="largest acceptable 95%% "
                     "upper bound of P(outside) for GO (default 1e-3)")
     lm.add_argument("--no-report", action="store_true", help="skip limits.html")
     lm.add_argument("--backend", default="loky", help="loky (local processes) | dask")

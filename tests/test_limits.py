@@ -338,8 +338,6 @@ def test_resume_refuses_another_flag_by_name(interrupted, given, flag):
     assert len(list((out / "lim2" / "cells").glob("cell-*.json"))) == 1
 
 
-@pytest.mark.xfail(strict=True, reason="needs the `limits` parser's defaults of --directions, "
-                   "--speeds, --max-outside and --until-decided to be None (dispersion/cli.py)")
 def test_the_printed_resume_command_finishes_the_table(interrupted, tmp_path, capsys):
     line = next(x for x in interrupted[1].splitlines() if "--resume" in x)
     argv = shlex.split(re.search(r"`(dispersion limits [^`]*)`", line).group(1))[1:]
