@@ -375,3 +375,124 @@ def test_each_member_counts_its_landings_outside_the_range(member_run, tmp_path)
     assert worst_seen > 0  # the tight boundary does leave landings outside
     text = report.write_report(tight, stats.write_summary(tight), exports=False).read_text()
     assert "Most landings outside the range:" in text and "for that member alone" in text
+
+
+# ------------------------------------- the verdict of a member run (issue 23 item 6)
+
+
+def _verdict_box(text):
+    import re
+    return re.search(r'<div class="verdict [a-z]+">.*?</div>', text, re.S).group(0)
+
+
+def _with_manifest(run, tmp_path, edit, name="edited"):
+    """A copy of the run whose manifest ``edit(manifest)`` changed."""
+    copy = tmp_path / name
+    shutil.copytree(run, copy)
+    manifest = json.loads((copy / "manifest.json").read_text())
+    edit(manifest)
+    (copy / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    return copy
+
+
+def test_verdict_box_states_the_members_span_and_the_nominal_member(member_run, tmp_path):
+    """The members' first and last time and the length between, that the verdict is over all of
+    them together, and the nominal member with what chose it."""
+    _, run, labels = member_run
+    chosen = _with_manifest(run, tmp_path, lambda m: m.update(wind_time=labels[1]))
+    summary = stats.summarize(chosen)
+    box = _verdict_box(report.write_report(chosen, summary, exports=False).read_text())
+    assert ("Across the 4 time steps (every 3 h) from 2023-10-13T08:00:00Z to 2023-10-13T17:00:00Z: "
+            "a span of 9 h.") in box
+    assert "This verdict counts the rockets of every member together" in box
+    assert f"Nominal flight: <b>{labels[1]}</b>, chosen by <code>--wind-time</code> {labels[1]}" in box
+    # no --wind-time: the first member, and the report says that it may not be the planned hour
+    first = {**summary, "wind_members": {**summary["wind_members"], "nominal": labels[0]}}
+    text = report.write_report(run, first, exports=False).read_text()
+    assert (f"Nominal flight: <b>{labels[0]}</b>, the first member: no <code>--wind-time</code> was given"
+            in _verdict_box(text))
+    assert f"The nominal flight (the section Nominal flight) flew <b>{labels[0]}</b>, the first member" in text
+
+
+def test_span_in_words():
+    from dispersion.report import weather_members as wmod
+    hours = [f"2023-10-{d}T{h:02d}:00:00Z" for d in (12, 13, 14, 15) for h in range(8, 19)]
+    t = wmod._time_steps(hours)
+    assert (t["times"], t["spans"], t["first"], t["last"]) == (44, 4, hours[0], hours[-1])
+    assert wmod._duration(t["span_h"]) == "3 days 10 h"
+    assert [wmod._duration(h) for h in (0.5, 1.0, 24.0, 49.25)] == ["30 min", "1 h", "1 day", "2 days 1 h 15 min"]
+
+
+def test_each_time_step_gets_its_own_verdict(member_run, tmp_path):
+    """Against the run's threshold, each time step's own bound (its rockets without an ok landing
+    counted as outside, as in the run's verdict) in the members table, and the count of GO ones
+    in the verdict box; the caveat that each bound holds for its time step alone."""
+    import re
+
+    from dispersion import boundary
+    _, run, labels = member_run
+
+    def tight(m):
+        cfg = m["site"]["config"]
+        lat, lon, d = cfg["latitude_deg"], cfg["longitude_deg"], 0.02  # about 2.2 km north-south
+        cfg["boundary_deg"] = [[lat + d, lon - d], [lat + d, lon + d], [lat - d, lon + d], [lat - d, lon - d]]
+
+    run = _with_manifest(run, tmp_path, tight)
+    summary = stats.summarize(run)
+    max_outside = 0.45
+    f = frame(run)
+    member = f[rundir.MEMBER_COLUMN].to_numpy().astype(str)
+    cfg = json.loads((run / "manifest.json").read_text())["site"]["config"]
+    poly = boundary.polygon(stats.boundary_enu(cfg))
+    ok = (f["status"] == "ok").to_numpy()
+    expected = {}
+    for lab in labels:
+        bounds = []
+        for s in summary["scenarios"]:
+            e, n = f[f"landing_{s}_east_m"].to_numpy(), f[f"landing_{s}_north_m"].to_numpy()
+            mine = member == lab
+            landed = mine & ok & (f[f"landing_{s}_status"] == "ok").to_numpy() & np.isfinite(e)
+            outside = int((~boundary.contains(poly, e[landed], n[landed])).sum())
+            missing = int(mine.sum() - landed.sum())
+            bounds.append(stats.clopper_pearson_upper(outside + missing, int(mine.sum())))
+        expected[lab] = ("GO" if max(bounds) <= max_outside else "NO-GO", max(bounds))
+    assert {v[0] for v in expected.values()} == {"GO", "NO-GO"}  # the boundary splits them
+    text = report.write_report(run, summary, max_outside=max_outside, exports=False).read_text()
+    for lab, (word, upper) in expected.items():
+        row = re.search(r"<tr><td class='l'>" + re.escape(lab) + r"( \(nominal\))?</td>.*?</tr>", text).group(0)
+        cell = re.findall(r"<td[^>]*>(.*?)</td>", row)[-1]
+        assert cell.startswith(f"{word} ({upper:.1e}"), (lab, cell)
+    go = sum(1 for w, _ in expected.values() if w == "GO")
+    assert f"Each time step on its own rockets: {go} of 4 GO against {max_outside:.1e}" in _verdict_box(text)
+    assert "Each bound holds for its time step alone" in text
+    # files or ensemble members are no hours to choose between: no such column
+    other = {**summary, "wind_members": {**summary["wind_members"], "kind": "number"}}
+    assert "this time step alone" not in report.write_report(run, other, exports=False).read_text()
+
+
+def test_wind_time_picks_the_nominal_member_and_the_report_says_so(tmp_path):
+    """End to end: --wind-time with --wind-members flies the named hour as the nominal flight
+    (runner.load_inputs through members.nominal), and the report names it and what chose it."""
+    from pathlib import Path
+
+    from conftest_post import site_file
+    weather = Path(__file__).parent / "data" / "weather" / "euroc_2023_all_windows.nc"
+    lat, lon = 39.3897, -8.288964
+    site = site_file(tmp_path, extra=f"[range]\nboundary_deg = [[{lat + 0.1}, {lon - 0.1}], [{lat + 0.1}, "
+                                     f"{lon + 0.1}], [{lat - 0.1}, {lon + 0.1}], [{lat - 0.1}, {lon - 0.1}]]\n")
+    rocket = Path(__file__).resolve().parents[1] / "configs" / "calisto.toml"
+    assert cli.main(["run", str(rocket), str(site), "-n", "8", "--chunk-size", "8", "--seed", "2",
+                     "--out", str(tmp_path / "runs"), "--run-id", "w", "--wind", str(weather),
+                     "--wind-members", "--wind-window", "2023-10-13T08:00Z/2023-10-13T11:00Z",
+                     "--wind-time", "2023-10-13T10:00Z"]) == 0
+    run = tmp_path / "runs" / "w"
+    manifest = json.loads((run / "manifest.json").read_text())
+    assert manifest["wind"]["members"]["nominal"] == "2023-10-13T10:00:00Z"
+    assert manifest["wind"]["weather"]["time"] == "2023-10-13T10:00:00Z"  # the nominal flight's
+    text = (run / "report.html").read_text()
+    box = _verdict_box(text)
+    assert "Across the 4 hourly time steps from 2023-10-13T08:00:00Z to 2023-10-13T11:00:00Z: a span of 3 h." in box
+    assert ("Nominal flight: <b>2023-10-13T10:00:00Z</b>, chosen by <code>--wind-time</code> "
+            "2023-10-13T10:00:00Z.") in box
+    assert "<td class='l'>2023-10-13T10:00:00Z (nominal)</td>" in text
+    assert "Each time step on its own rockets: 0 of 4 GO" in box  # 2 rockets each: too few

@@ -18,7 +18,7 @@ from dispersion.report.sections import (
     wind_html,
 )
 from dispersion.report.text import escape, facts_table, img, latlon, num
-from dispersion.report.weather_members import members_fact, members_html
+from dispersion.report.weather_members import members_fact, members_html, members_verdict_html
 
 __all__ = ["write_report", "RAIL_EXIT_MIN_MPS"]
 
@@ -187,7 +187,7 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
         f"<h1>Range safety report: {escape(rocket_name)} at {escape(site_name)}</h1>",
         f"<p>Run <span class='mono'>{escape(summary.get('run_id'))}</span>, created {escape(manifest.get('created'))}, "
         f"{num(summary.get('samples'))} simulated rockets.</p>",
-        verdict_html(summary, max_outside, manifest),
+        verdict_html(summary, max_outside, manifest, members_verdict_html(summary, manifest, max_outside)),
         input_warnings_html(manifest, summary),
     ]
     warnings = list(summary.get("notes") or [])
@@ -291,7 +291,7 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
 
     # ---- weather members (runs flying --wind-members)
     if summary.get("wind_members"):
-        parts.append(members_html(summary, members_block(manifest), figs))
+        parts.append(members_html(summary, members_block(manifest), figs, max_outside, manifest))
 
     # ---- sensitivity and limits
     parts.append('<h2 class="scenario">What drives the landing distance</h2>')
