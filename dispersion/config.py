@@ -327,6 +327,16 @@ class _Table:
             self._fail(key, f"must be at most {high}, got {value!r}")
         return value
 
+    def direction(self, key, *, required=True, default=None):
+        """A compass direction [deg], clockwise from true north, in [0, 360] (360 is north, as
+        soundings write it). Never wrapped: 400 is a slip (for 40? for 300?), and -30 a sign
+        that may be one; either is refused by name rather than flown as 40 or 330."""
+        value = self.float(key, required=required, default=default)
+        if value is not None and not 0.0 <= value <= 360.0:
+            self._fail(key, f"must be a direction in [0, 360] deg, clockwise from true north, "
+                            f"got {value!r}")
+        return value
+
     def int(self, key, *, required=True, default=None, low=None):
         value = self._get(key, required)
         if value is None:
@@ -703,7 +713,7 @@ def load_site(path: str | Path) -> SiteConfig:
     lt = root.table("launch")
     launch = Launch(rail_length_m=lt.float("rail_length_m", positive=True),
                     elevation_deg=lt.float("elevation_deg", low=0.0, low_open=True, high=90.0),
-                    azimuth_deg=lt.float("azimuth_deg", required=False, default=0.0))
+                    azimuth_deg=lt.direction("azimuth_deg", required=False, default=0.0))
     lt.done()
 
     at = root.table("atmosphere", required=False)
@@ -728,7 +738,8 @@ def load_site(path: str | Path) -> SiteConfig:
     members_on, window, member_files = _wind_members(wt, model)
     speed = wt.float("speed_mps", required=model in ("constant", "power_law"), default=0.0,
                      nonneg=True, high=150.0)
-    from_deg = wt.float("from_deg", required=model in ("constant", "power_law"), default=0.0)
+    from_deg = wt.direction("from_deg", required=model in ("constant", "power_law"),
+                            default=0.0)
     ref = wt.float("reference_height_m", required=False, default=10.0, positive=True)
     exponent = wt.float("exponent", required=False, default=0.14, low=0.0, high=1.0)
     profile = wt.file("profile", required=model == "profile")

@@ -295,8 +295,9 @@ def load_profile_csv(path):
     path : str or Path
         CSV file. The header names the columns (any order; other columns are ignored);
         ``altitude_m`` is above ground level [m], strictly increasing; ``speed_mps`` >= 0
-        [m/s]; ``from_deg`` the meteorological from-direction, any real number (taken modulo
-        360) [deg]. Blank lines and lines starting with ``#`` are skipped; a UTF-8 BOM is fine.
+        [m/s]; ``from_deg`` the meteorological from-direction, in [0, 360] (never wrapped: 400
+        is refused, not flown as 40) [deg]. Blank lines and lines starting with ``#`` are
+        skipped; a UTF-8 BOM is fine.
 
     Returns
     -------
@@ -343,6 +344,9 @@ def load_profile_csv(path):
         altitude, speed, direction = values
         if speed < 0.0:
             raise ConfigError(f"{path}: line {n}: speed_mps is {speed!r}; expected >= 0")
+        if not 0.0 <= direction <= 360.0:
+            raise ConfigError(f"{path}: line {n}: column from_deg is {direction!r}; expected a "
+                              f"direction in [0, 360] deg, clockwise from true north")
         if table and altitude <= table[-1][1]:
             raise ConfigError(f"{path}: line {n}: altitude_m {altitude!r} is not above "
                               f"{table[-1][1]!r} on line {table[-1][0]}; expected strictly increasing altitudes")
@@ -470,7 +474,7 @@ def load_wyoming(path):
     Units: PRES hPa -> Pa; HGHT geopotential metres above mean sea level -> geometric with
     z = r0 H / (r0 - H), r0 = 6356766 m (USSA 1976; the difference is about 0.15 % of H, e.g.
     47 m at 30 km); TEMP deg C -> K; SKNT knots -> m/s (1 kn = 0.514444 m/s), or SPED m/s if the
-    table has it instead; DRCT is the from-direction in degrees.
+    table has it instead; DRCT is the from-direction in degrees, in [0, 360].
     Rows without height, temperature or pressure are skipped; rows without direction or speed
     are skipped for the wind only. Only the first table in the file is read; of the station
     information block after it, the station identifier, number, latitude, longitude, elevation
@@ -542,6 +546,9 @@ def load_wyoming(path):
         if direction is not None and speed is not None:
             if speed < 0.0:
                 raise ConfigError(f"{path}: line {n + 1}: column {speed_column} is {speed:g}; expected >= 0")
+            if not 0.0 <= direction <= 360.0:
+                raise ConfigError(f"{path}: line {n + 1}: column DRCT is {direction:g}; expected a "
+                                  f"direction in [0, 360] deg, clockwise from true north")
             wind.append((z, speed * speed_factor, direction % 360.0))
     if not thermo:
         raise ConfigError(f"{path}: line {i + 1}: no row with pressure, height and temperature; "

@@ -9,8 +9,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dispersion import config
+from dispersion import cli, config
 from dispersion.errors import ConfigError
+
+from conftest_post import err_line
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES_ROCKET = sorted((ROOT / "configs").glob("*.toml"))
@@ -258,3 +260,38 @@ def test_fins_past_the_base_and_a_missing_nose_are_errors(tmp_path):
     # without stability inputs a rocket flies the aligned (zero angle of attack) model
     bare = _rocket_text_without_mass(tmp_path)
     assert config.load_rocket(_write(tmp_path, bare)).attitude == "aligned"
+
+
+# --------------------------------------------------------------------------------------------
+# directions (issue 23, item 7): never wrapped, so a slip is not flown as another direction
+
+
+@pytest.mark.parametrize("old,new", [
+    ("from_deg = 300", "from_deg = 400"),  # was flown as 40
+    ("from_deg = 300", "from_deg = -30"),  # was flown as 330
+    ("from_deg = 300", "from_deg = 360.5"),
+    ("azimuth_deg = 0 ", "azimuth_deg = 400 "),
+    ("azimuth_deg = 0 ", "azimuth_deg = -5 "),
+])
+def test_a_direction_outside_0_to_360_is_refused_by_file_and_key(tmp_path, capsys, old, new):
+    text = (ROOT / "sites" / "aksaray.toml").read_text()
+    assert old in text
+    path = _write(tmp_path, text.replace(old, new, 1), "s.toml")
+    key = new.split()[0]
+    table = "wind" if key == "from_deg" else "launch"
+    value = float(new.split()[2])
+    with pytest.raises(ConfigError) as excinfo:
+        config.load_site(path)
+    assert str(excinfo.value) == (f"{path}: [{table}] `{key}` must be a direction in [0, 360] "
+                                  f"deg, clockwise from true north, got {value!r}")
+    assert cli.main(["fly", str(ROOT / "configs" / "thesis-rocket.toml"), str(path)]) == 2
+    assert f"{path}: [{table}] `{key}` must be a direction" in err_line(capsys)
+
+
+@pytest.mark.parametrize("value", [0, 360, 359.9])
+def test_a_direction_from_0_to_360_inclusive_is_kept_as_written(tmp_path, value):
+    text = (ROOT / "sites" / "aksaray.toml").read_text()
+    text = text.replace("from_deg = 300", f"from_deg = {value}", 1)
+    text = text.replace("azimuth_deg = 0 ", f"azimuth_deg = {value} ", 1)
+    site = config.load_site(_write(tmp_path, text, "s.toml"))
+    assert site.wind.from_deg == value and site.launch.azimuth_deg == value

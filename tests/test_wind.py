@@ -115,14 +115,26 @@ def test_load_profile_csv():
     np.testing.assert_allclose(direction, [300.0, 265.0])
 
 
-def test_csv_columns_by_name_bom_and_direction_normalised(tmp_path):
+def test_csv_columns_by_name_bom_and_directions_0_to_360(tmp_path):
     path = tmp_path / "w.csv"
-    path.write_text("\ufefffrom_deg, altitude_m ,note,speed_mps\n-90,0,calm,2\n450,100,,3\n",
-                    encoding="utf-8")
+    path.write_text("\ufefffrom_deg, altitude_m ,note,speed_mps\n270,0,calm,2\n360,100,,3\n"
+                    "0,200,,4\n", encoding="utf-8")
     profile = load_profile_csv(path)
-    speed, direction = profile.speed_direction(np.array([0.0, 100.0]))
-    np.testing.assert_allclose(speed, [2.0, 3.0])
-    np.testing.assert_allclose(direction, [270.0, 90.0])
+    speed, direction = profile.speed_direction(np.array([0.0, 100.0, 200.0]))
+    np.testing.assert_allclose(speed, [2.0, 3.0, 4.0])
+    np.testing.assert_allclose(direction, [270.0, 0.0, 0.0])  # 360 is north
+
+
+@pytest.mark.parametrize("value", ["400", "-90", "360.5"])
+def test_csv_direction_outside_0_to_360_names_file_line_and_column(tmp_path, value):
+    """400 was flown as 40 and -90 as 270 (issue 23): a slip is refused, never wrapped."""
+    path = tmp_path / "w.csv"
+    path.write_text(f"altitude_m,speed_mps,from_deg\n0,2,300\n100,3,{value}\n")
+    with pytest.raises(ConfigError) as excinfo:
+        load_profile_csv(path)
+    assert str(excinfo.value) == (f"{path}: line 3: column from_deg is {float(value)!r}; "
+                                  f"expected a direction in [0, 360] deg, clockwise from true "
+                                  f"north")
 
 
 def test_csv_non_increasing_altitude_names_file_and_line():
@@ -255,6 +267,19 @@ def test_wyoming_wrong_units_and_descending_heights(tmp_path):
     path.write_text("\n".join(swapped))
     with pytest.raises(ConfigError, match=rf"line {a + 2}: .*expected height increasing"):
         load_wyoming(path)
+
+
+def test_wyoming_direction_outside_0_to_360_names_file_line_and_column(tmp_path):
+    lines = SOUNDING.read_text().splitlines()
+    a = next(i for i, line in enumerate(lines) if line.startswith("  850.0"))
+    assert lines[a][42:49] == "    315"  # the DRCT cell, right-aligned under its header
+    lines[a] = lines[a][:42] + "    415" + lines[a][49:]
+    path = tmp_path / "drct.html"
+    path.write_text("\n".join(lines))
+    with pytest.raises(ConfigError) as excinfo:
+        load_wyoming(path)
+    assert str(excinfo.value) == (f"{path}: line {a + 1}: column DRCT is 415; expected a "
+                                  f"direction in [0, 360] deg, clockwise from true north")
 
 
 # --- turbulence -------------------------------------------------------------------------------
