@@ -47,6 +47,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import shapely
 
 from dispersion import boundary, flight, rundir, runner, stats
 from dispersion import report as report_mod
@@ -68,6 +69,7 @@ DEFAULT_MAX_TILT_DEG = 20.0
 FD_TILT_DEG = 0.25  # finite-difference step of the Newton Jacobian [deg of tilt]
 TOLERANCE_M = 0.5  # Newton stops when the impact is this close to the target [m]
 MAX_ITERATIONS = 12
+SWEEP_STEP_DEG = 0.05  # azimuth step of the search along the launcher limit [deg]
 #: the ballistic wind is reported as well defined when |sum of the layers' unit wind effects|
 #: is at least this fraction of the sum of their magnitudes
 WELL_DEFINED = 0.5
@@ -240,8 +242,8 @@ def _require_landing(result, scenarios, where: str) -> None:
 
 def _closest_on_circle(f0, jac, t0, radius):
     """The tilt on the circle |t| = radius that minimises |f0 + J (t - t0)| (the linearised
-    miss), by a 0.05 deg sweep of the circle's azimuth."""
-    phi = np.radians(np.arange(0.0, 360.0, 0.05))
+    miss), by a sweep of the circle's azimuth in steps of SWEEP_STEP_DEG."""
+    phi = np.radians(np.arange(0.0, 360.0, SWEEP_STEP_DEG))
     cand = radius * np.stack([np.sin(phi), np.cos(phi)], axis=1)
     miss = f0[None, :] + (cand - t0[None, :]) @ jac.T
     return cand[np.argmin(np.einsum("ij,ij->i", miss, miss))]
@@ -267,9 +269,11 @@ def solve_setting(vehicle, env, scenario, target, max_tilt_deg=DEFAULT_MAX_TILT_
         ``elevation_deg``, ``azimuth_deg``, ``tilt_deg`` (the setting), ``within_limits``
         (False when the target is out of reach and the setting sits on the limit),
         ``converged`` (the impact is within ``TOLERANCE_M`` of the target, or the constrained
-        optimum stopped moving), ``iterations``, ``miss_m`` (distance from the impact to the
-        target [m]), ``predicted`` and ``site_predicted`` (per scenario, (2,) impact at the
-        setting and at the site's own setting [m]).
+        optimum stopped moving by more than one step of the sweep along the limit),
+        ``not_converged_reason`` (None when converged: else one sentence saying why),
+        ``iterations``, ``miss_m`` (distance from the impact to the target [m]),
+        ``predicted`` and ``site_predicted`` (per scenario, (2,) impact at the setting and at
+        the site's own setting [m]).
     """
     target = np.asarray(target, float)
     az0 = env.rail_azimuth_deg
@@ -278,6 +282,10 @@ def solve_setting(vehicle, env, scenario, target, max_tilt_deg=DEFAULT_MAX_TILT_
     on_limit = False
     converged = False
     iterations = 0
+    misses, move = [], 0.0
+    # the sweep along the limit finds the constrained optimum to one of its steps, and may then
+    # flip between two neighbouring ones: a move no longer than that is the optimum found
+    settled = 1.001 * math.radians(SWEEP_STEP_DEG) * max_tilt_deg + 1e-9
     for iterations in range(MAX_ITERATIONS + 1):
         probes = [t, t + (FD_TILT_DEG, 0.0), t + (0.0, FD_TILT_DEG)]
         el, az = zip(*(setting(p, az0) for p in probes))
@@ -291,8 +299,9 @@ def solve_setting(vehicle, env, scenario, target, max_tilt_deg=DEFAULT_MAX_TILT_
             site_predicted = predicted
         xy = points[scenario]
         f0 = xy[0] - target
-        if np.hypot(*f0) <= TOLERANCE_M or iterations == MAX_ITERATIONS:
-            converged = bool(np.hypot(*f0) <= TOLERANCE_M)
+        misses.append(float(np.hypot(*f0)))
+        if misses[-1] <= TOLERANCE_M or iterations == MAX_ITERATIONS:
+            converged = misses[-1] <= TOLERANCE_M
             break
         jac = np.stack([(xy[1] - xy[0]) / FD_TILT_DEG, (xy[2] - xy[0]) / FD_TILT_DEG], axis=1)
         step = np.linalg.lstsq(jac, -f0, rcond=None)[0]
@@ -300,15 +309,26 @@ def solve_setting(vehicle, env, scenario, target, max_tilt_deg=DEFAULT_MAX_TILT_
         on_limit = bool(np.hypot(*new) > max_tilt_deg)
         if on_limit:
             new = _closest_on_circle(f0, jac, t, max_tilt_deg)
-            if np.hypot(*(new - t)) < 1e-4:  # the constrained optimum: it stays put
+            if np.hypot(*(new - t)) <= settled:  # the constrained optimum
                 converged = True
                 break
+        move = float(np.hypot(*(new - t)))
         t = new
     elevation, azimuth = setting(t, az0)
     tilt = float(math.hypot(*t))
+    reason = None
+    if not converged and on_limit:
+        reason = (f"the target is beyond the launcher limit of {max_tilt_deg:g} deg, and the "
+                  f"closest setting on the limit had not settled after {iterations} iterations "
+                  f"(it moved {move:.3f} deg in the last)")
+    elif not converged:
+        trend = "still closing in" if misses[-1] < misses[-2] else "no longer closing in"
+        reason = (f"after {iterations} Newton iterations (the most it takes) the {scenario} "
+                  f"impact is still {misses[-1]:.1f} m from the target, {trend} "
+                  f"({misses[-2]:.1f} m the iteration before; tolerance {TOLERANCE_M:g} m)")
     return {"elevation_deg": elevation, "azimuth_deg": azimuth, "tilt_deg": tilt,
             "within_limits": bool(tilt <= max_tilt_deg + 1e-9 and not on_limit),
-            "converged": converged, "iterations": iterations,
+            "converged": converged, "not_converged_reason": reason, "iterations": iterations,
             "miss_m": float(np.hypot(*(predicted[scenario] - target))),
             "predicted": predicted, "site_predicted": site_predicted}
 
@@ -336,15 +356,43 @@ def check_max_tilt(value: float) -> float:
     return float(value)
 
 
+def range_polygon(site):
+    """The site's range boundary on the pad's plane (a shapely Polygon), or None."""
+    if site.boundary_deg is None:
+        return None
+    return boundary.polygon(boundary.enu_vertices(site.boundary_deg, site.latitude_deg,
+                                                  site.longitude_deg, site.elevation_m))
+
+
 def boundary_centre(site) -> np.ndarray:
     """Centroid of the site's range boundary on the pad's plane (east, north) [m]."""
-    if site.boundary_deg is None:
+    poly = range_polygon(site)
+    if poly is None:
         raise ConfigError(f"{site.path}: --target centre: the site has no [range] "
                           f"`boundary_deg`")
-    poly = boundary.polygon(boundary.enu_vertices(site.boundary_deg, site.latitude_deg,
-                                                  site.longitude_deg, site.elevation_m))
     c = poly.centroid
     return np.array([c.x, c.y])
+
+
+def check_target_in_range(site, target: str, kind: str, aim_at, scenario: str) -> None:
+    """A ConfigError naming ``--target`` when the aim point lies outside the site's range.
+
+    Aiming an impact outside the range is almost certainly a mistake (a dropped digit or sign,
+    metres from the wrong origin, a concave range's centroid), and the setting that would
+    reach it is no answer a crew should read. No boundary: no check. On the line is inside,
+    as for the landings."""
+    poly = range_polygon(site)
+    if poly is None or bool(boundary.contains(poly, aim_at[0], aim_at[1])):
+        return
+    east, north = float(aim_at[0]), float(aim_at[1])
+    beyond = poly.exterior.distance(shapely.Point(east, north))
+    what = {"nominal": f"the still-air {scenario} impact at the site's rail setting,",
+            "centre": "the centroid of the range boundary (which is not convex),",
+            "point": "the point"}[kind]
+    instead = "centre or E,N" if kind == "nominal" else "E,N"
+    raise ConfigError(f"--target {target.strip()}: {what} {east:.1f} E, {north:.1f} N m, lies "
+                      f"{beyond:,.0f} m outside the range boundary ({site.path}: [range] "
+                      f"`boundary_deg`); give --target {instead} inside the range")
 
 
 def aim(inputs, scenario: str = "ballistic", target: str = "nominal",
@@ -370,13 +418,13 @@ def aim(inputs, scenario: str = "ballistic", target: str = "nominal",
                           f"scenario (it has {', '.join(vehicle.scenarios)})")
     kind, point = parse_target(target)
     max_tilt_deg = check_max_tilt(max_tilt_deg)
-    if kind == "centre":
-        aim_at = boundary_centre(inputs.site)  # before flying: a bad target fails at once
+    if kind != "nominal":  # before flying: a bad target fails at once
+        aim_at = boundary_centre(inputs.site) if kind == "centre" else np.asarray(point, float)
+        check_target_in_range(inputs.site, target, kind, aim_at, scenario)
     w = weighting(vehicle, env)
     if kind == "nominal":
         aim_at = w.still_air[scenario]
-    elif kind == "point":
-        aim_at = np.asarray(point, float)
+        check_target_in_range(inputs.site, target, kind, aim_at, scenario)
     sol = solve_setting(vehicle, env, scenario, aim_at, max_tilt_deg)
 
     weights, uwe = w.weights(scenario), w.unit_effects(scenario)
@@ -404,6 +452,7 @@ def aim(inputs, scenario: str = "ballistic", target: str = "nominal",
         "target_east_m": float(aim_at[0]), "target_north_m": float(aim_at[1]),
         "within_limits": sol["within_limits"], "max_tilt_deg": max_tilt_deg,
         "tilt_deg": sol["tilt_deg"], "converged": sol["converged"],
+        "not_converged_reason": sol["not_converged_reason"],
         "iterations": sol["iterations"], "miss_m": sol["miss_m"],
         "predicted": {s: point_dict(xy) for s, xy in sol["predicted"].items()},
         "site_setting": {"elevation_deg": env.rail_elevation_deg,
@@ -489,6 +538,8 @@ def format_aim(result: dict, rocket_name: str, site_name: str) -> str:
     state = "converged" if result["converged"] else "NOT converged"
     lines.append(f"  {state} in {result['iterations']} Newton iteration(s) of the full model; "
                  f"the {s} impact is {result['miss_m']:.1f} m from the target")
+    if result["not_converged_reason"]:
+        lines.append(f"  not converged: {result['not_converged_reason']}")
     lines.append("")
     lines.append(f"{'predicted impact [m]':<22}{'site setting':>24}{'aimed setting':>24}")
     at_site = f"({site['elevation_deg']:.2f} / {_az(site['azimuth_deg'])} deg)"
@@ -589,6 +640,8 @@ def aim_record(result: dict, inputs) -> dict:
             "elevation_deg": result["elevation_deg"], "azimuth_deg": result["azimuth_deg"],
             "tilt_deg": result["tilt_deg"], "max_tilt_deg": result["max_tilt_deg"],
             "within_limits": result["within_limits"], "miss_m": result["miss_m"],
+            "converged": result["converged"],
+            "not_converged_reason": result["not_converged_reason"],
             "site_elevation_deg": result["site_setting"]["elevation_deg"],
             "site_azimuth_deg": result["site_setting"]["azimuth_deg"],
             "site_path": str(inputs.site.path),

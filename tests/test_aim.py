@@ -12,6 +12,8 @@ import pytest
 
 from dispersion import aim, cli, config, flight, runner, wind
 
+from conftest_post import err_line
+
 SITE = """\
 [site]
 name = "Aim test site"
@@ -278,3 +280,84 @@ def test_aimed_site_keeps_the_files_it_names(tmp_path):
     again = config.load_site(copy)
     assert again.wind.profile == (tmp_path / "a" / "prof.csv").resolve()
     assert again.launch.azimuth_deg == 200.0
+
+
+# --------------------------------------------------------------------------------------------
+# issue 23, item 8: a target outside the range is refused by name; "NOT converged" says why
+
+# A "C" open to the west around the pad (38.398, 33.711), which lies in its eastern bar: the
+# centroid falls in the notch, outside the range.
+C_SHAPED = """
+[range]
+boundary_deg = [[38.46, 33.50], [38.46, 33.72], [38.33, 33.72], [38.33, 33.50], [38.35, 33.50],
+                [38.35, 33.70], [38.44, 33.70], [38.44, 33.50]]
+"""
+# 500 m either side of the pad: the still-air ballistic impact (1.2 km north) lies outside
+SMALL = """
+[range]
+boundary_deg = [[38.4025, 33.7053], [38.4025, 33.7167], [38.3935, 33.7167], [38.3935, 33.7053]]
+"""
+
+
+def _aim_error(capsys, site, *flags):
+    assert cli.main(["aim", str(config.default_rocket_path()), str(site), *flags]) == 2
+    return err_line(capsys)
+
+
+def test_a_target_outside_the_range_is_refused_naming_it(sites, capsys):
+    line = _aim_error(capsys, sites["still"], "--target", "20000,0")  # was: exit 0, 16 km off
+    # the eastern edge, longitude 33.80, is 0.089 deg = 7.77 km east of the pad at 38.4 N
+    assert line.endswith(f"--target 20000,0: the point 20000.0 E, 0.0 N m, lies 12,224 m "
+                         f"outside the range boundary ({sites['still'].resolve()}: [range] "
+                         f"`boundary_deg`); give --target E,N inside the range"), line
+    # on the boundary line is inside, as for the landings; a site without one is not checked
+    edge = aim.range_polygon(config.load_site(sites["still"])).exterior.coords[0]
+    aim.check_target_in_range(config.load_site(sites["still"]), "e", "point", edge, "ballistic")
+    aim.check_target_in_range(config.load_site(sites["bare"]), "e", "point", (2e4, 0.0),
+                              "ballistic")
+
+
+def test_a_concave_ranges_centroid_outside_it_is_refused(tmp_path, capsys):
+    site = tmp_path / "c.toml"
+    site.write_text(SITE.format(speed=0.0, from_deg=0.0, boundary=C_SHAPED))
+    line = _aim_error(capsys, site, "--target", "centre")
+    assert "--target centre: the centroid of the range boundary (which is not convex)," in line
+    assert "m outside the range boundary" in line and "give --target E,N inside" in line
+
+
+def test_a_nominal_impact_outside_the_range_is_refused(tmp_path, capsys):
+    site = tmp_path / "small.toml"
+    site.write_text(SITE.format(speed=0.0, from_deg=0.0, boundary=SMALL))
+    line = _aim_error(capsys, site)
+    assert "--target nominal: the still-air ballistic impact at the site's rail setting," in line
+    assert "give --target centre or E,N inside the range" in line
+
+
+def test_the_closest_setting_on_the_limit_is_converged(sites):
+    """Out of reach, the search along the limit flips between two neighbouring steps of its
+    sweep: that is the optimum found, not "NOT converged" after every iteration allowed."""
+    inputs = runner.load_inputs(None, sites["bare"])
+    sol = aim.solve_setting(inputs.vehicle, inputs.env, "ballistic", (20000.0, 0.0))
+    assert not sol["within_limits"] and sol["tilt_deg"] == pytest.approx(20.0)
+    assert sol["converged"] and sol["not_converged_reason"] is None
+    assert sol["iterations"] < aim.MAX_ITERATIONS
+
+
+def test_not_converged_says_why(cross, monkeypatch):
+    inputs, r = cross
+    assert r["converged"] and r["not_converged_reason"] is None
+    target = np.array([r["target_east_m"], r["target_north_m"]])
+    monkeypatch.setattr(aim, "MAX_ITERATIONS", 1)
+    sol = aim.solve_setting(inputs.vehicle, inputs.env, "ballistic", target)
+    assert not sol["converged"] and sol["within_limits"]
+    assert sol["not_converged_reason"].startswith(
+        f"after 1 Newton iterations (the most it takes) the ballistic impact is still "
+        f"{sol['miss_m']:.1f} m from the target, still closing in (")
+    limited = aim.solve_setting(inputs.vehicle, inputs.env, "ballistic", target, max_tilt_deg=1.0)
+    assert not limited["converged"] and not limited["within_limits"]
+    assert limited["not_converged_reason"].startswith(
+        "the target is beyond the launcher limit of 1 deg, and the closest setting on the limit "
+        "had not settled after 1 iterations (it moved ")
+    text = aim.format_aim({**r, **{k: sol[k] for k in ("converged", "not_converged_reason")}},
+                          inputs.rocket.name, inputs.site.name)
+    assert f"  not converged: {sol['not_converged_reason']}" in text.splitlines()
