@@ -47,6 +47,7 @@ __all__ = [
     "MAX_STATION_DISTANCE_KM",
     "description",
     "profile_heights",
+    "unit_warnings",
     "describe",
     "coverage_warning",
     "print_warnings",
@@ -78,6 +79,27 @@ GROUND_HEIGHTS_M = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0)
 MAX_DATA_LEVELS = 200
 #: why a recorded height is there (``profile["node"]``)
 NODES = ("step", "ground", "reference", "data")
+
+#: A wind flown faster than this anywhere in the lowest :data:`GROUND_LAYER_M` draws a warning
+#: [m/s]: it is beyond hurricane force at 10 m (Beaufort 12, the top of the scale, begins at
+#: 64 kn, 32.7 m/s, mean wind at 10 m) and, even at 100 m, a violent storm at 10 m (28.6 m/s
+#: down a 1/7 power law), over four times the 20 mph (8.9 m/s) above which the NAR and NFPA
+#: 1127 safety codes forbid a launch. Nobody plans a flight in it, so such a speed near the
+#: ground says the file's speeds are not m/s: knots are 1.94 times the m/s figure, mph 2.24,
+#: km/h 3.6. A coarse check: a calm day's wind in knots stays below it.
+MAX_GROUND_WIND_MPS = 40.0
+GROUND_LAYER_M = 100.0
+#: A CSV profile whose top lies above this many times the nominal apogee ... [-]
+CSV_TOP_RATIO = 4.0
+#: ... and above this height draws a warning that its heights may be feet [m]. A CSV profile
+#: is typed for the flight it describes (the shipped climatological one, hisar-september.csv,
+#: reaches 3.3 times a 3 km apogee); heights in feet read as metres stretch it 3.28 times
+#: (0.3048 m to the foot), so one typed in feet to 1.25 times the apogee reads 4.1 times it. A
+#: profile of the boundary layer alone (a few hundred metres to 1-2 km deep) is a normal thing
+#: to give a small rocket, hence the floor. Soundings and weather files are not checked: their
+#: heights come from the file's geopotential and rightly reach 20-30 km over a 3 km flight.
+CSV_TOP_MIN_M = 1000.0
+FEET_PER_M = 1.0 / 0.3048
 
 
 def description(site, wind_file=None, wind_time=None) -> str:
@@ -373,6 +395,16 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
     top_warning = coverage_warning(block, apogee_agl_m)
     if top_warning is not None:
         warnings.append(top_warning)
+    if kind == "power_law" or kind == "constant":
+        where = f"{site.path}: [wind]"
+    else:
+        where = str(path)
+    winds = [(where, env.wind, kind == "profile")]
+    if members_kind == "file":  # the nominal flies the first file: check the others too
+        winds += [(m.record["file"], m.wind, str(m.record["file"]).lower().endswith(".csv"))
+                  for m in env.members[1:]]
+    for name, profile, typed in winds:
+        warnings.extend(unit_warnings(name, profile, apogee_agl_m if typed else None))
     if members_kind is not None:
         short = _members_below(env.members, apogee_agl_m)
         if short:
@@ -383,6 +415,50 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
     if weather is not None:
         block["description"] += _grid_text(weather)
     return block
+
+
+def unit_warnings(name, profile, csv_apogee_agl_m=None) -> list[str]:
+    """Warnings for a wind whose numbers look like other units than m and m/s.
+
+    Parameters
+    ----------
+    name : str
+        What to name in the warning: the file, or ``site.toml: [wind]``.
+    profile : dispersion.wind.WindProfile
+        The wind as flown (held beyond its ends).
+    csv_apogee_agl_m : float or None
+        For a CSV profile (heights typed by the user), the nominal apogee above the pad: its
+        top is checked against it (None: not checked). [m]
+
+    Returns
+    -------
+    list of str
+        A speed over :data:`MAX_GROUND_WIND_MPS` in the lowest :data:`GROUND_LAYER_M` (knots,
+        mph or km/h?), and a CSV profile whose top is above :data:`CSV_TOP_RATIO` times the
+        apogee and above :data:`CSV_TOP_MIN_M` (feet?).
+    """
+    out = []
+    z = np.arange(int(GROUND_LAYER_M) + 1, dtype=float)  # the engine's 1 m table there
+    speed = np.hypot(*profile.east_north(z))
+    i = int(np.argmax(speed))
+    if speed[i] > MAX_GROUND_WIND_MPS:
+        out.append(
+            f"{name}: the wind flown reaches {speed[i]:.1f} m/s at {z[i]:.0f} m above the pad, more "
+            f"than {MAX_GROUND_WIND_MPS:g} m/s in the lowest {GROUND_LAYER_M:g} m: beyond hurricane "
+            f"force (Beaufort 12 begins at 32.7 m/s at 10 m), where no rocket is launched. Are the "
+            f"speeds in knots (1 kn = {wind_mod.KNOT_MPS:.3f} m/s), mph (0.447 m/s) or km/h "
+            f"(0.278 m/s)? They must be in m/s")
+    top = float(profile.altitude_agl_m[-1])
+    if (_finite(csv_apogee_agl_m) and csv_apogee_agl_m > 0
+            and top > CSV_TOP_RATIO * csv_apogee_agl_m and top > CSV_TOP_MIN_M):
+        apogee = float(csv_apogee_agl_m)
+        out.append(
+            f"{name}: the wind profile reaches {top:,.0f} m above the pad, {top / apogee:.1f} times "
+            f"the apogee of {apogee:,.0f} m: a profile written for this flight seldom reaches so "
+            f"high. Are its heights in feet? Read as metres, a profile in feet is {FEET_PER_M:.2f} "
+            f"times too tall (the wind written for 1,000 ft, 305 m, is flown at 1,000 m). Heights "
+            f"must be in metres above the pad")
+    return out
 
 
 def _members_below(members, apogee_agl_m, shown=5) -> list[str]:

@@ -369,3 +369,63 @@ def test_constant_wind_keeps_its_even_steps(tmp_path):
     prof = windinfo.describe(runner.load_inputs(ROCKET, site), 3000.0)["profile"]
     h = np.array(prof["height_agl_m"])
     assert np.all(np.diff(h) == 100.0) and set(prof["node"]) == {"step"}
+
+
+# --- unit mistakes that would pass (issue 23 item 7, in part) ----------------------------------
+
+FEET_KNOTS = ("altitude_m,speed_mps,from_deg\n0,12,270\n3000,25,275\n6000,35,280\n9000,45,285\n"
+              "12000,50,290\n15000,55,295\n")  # feet and knots under a header of metres and m/s
+
+
+def _csv(tmp_path, text, name="w.csv"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_csv_in_feet_warns_its_top_is_far_above_the_apogee(tmp_path):
+    csv = _csv(tmp_path, FEET_KNOTS)
+    (warning,) = windinfo.describe(runner.load_inputs(ROCKET, AKSARAY, csv), 3000.0)["warnings"]
+    assert warning.startswith(str(csv.resolve()))
+    assert "reaches 15,000 m above the pad, 5.0 times the apogee of 3,000 m" in warning
+    assert "feet" in warning and "3.28" in warning
+
+
+def test_csv_in_knots_near_the_ground_warns(tmp_path):
+    csv = _csv(tmp_path, "altitude_m,speed_mps,from_deg\n0,45,270\n100,50,275\n3000,55,280\n")
+    (warning,) = windinfo.describe(runner.load_inputs(ROCKET, AKSARAY, csv), 3000.0)["warnings"]
+    assert warning.startswith(str(csv.resolve()))
+    assert "reaches 50.0 m/s at 100 m above the pad" in warning
+    assert "more than 40 m/s in the lowest 100 m" in warning and "knots" in warning
+    assert "32.7 m/s" in warning  # Beaufort 12
+
+
+def test_site_power_law_of_a_storm_warns_naming_the_site(tmp_path):
+    site = site_file(tmp_path, 38.4, 33.7, 919, wind='model = "power_law"\nspeed_mps = 45.0\n'
+                     'reference_height_m = 10.0\nexponent = 0.14\nfrom_deg = 300')
+    (warning,) = windinfo.describe(runner.load_inputs(ROCKET, site), 3000.0)["warnings"]
+    assert warning.startswith(f"{site}: [wind]")
+    speed_100 = 45.0 * 10.0 ** 0.14
+    assert f"reaches {speed_100:.1f} m/s at 100 m above the pad" in warning
+
+
+def test_plausible_winds_and_tall_data_do_not_warn(tmp_path):
+    """40 m/s exactly, a CSV to 3.7 times the apogee, one to 1,000 m for a 200 m flight, and a
+    sounding (or weather file) to 26 km for a 3 km flight: no unit warning."""
+    calm40 = _csv(tmp_path, "altitude_m,speed_mps,from_deg\n0,30,270\n100,40,275\n11000,60,280\n")
+    assert windinfo.describe(runner.load_inputs(ROCKET, AKSARAY, calm40), 3000.0)["warnings"] == []
+    low = _csv(tmp_path, "altitude_m,speed_mps,from_deg\n0,3,270\n1000,8,280\n", name="low.csv")
+    assert windinfo.describe(runner.load_inputs(ROCKET, AKSARAY, low), 200.0)["warnings"] == []
+    near = site_file(tmp_path, 39.90, 32.90, 900)
+    block = windinfo.describe(runner.load_inputs(ROCKET, near, SOUNDING), 3000.0)
+    assert block["top_agl_m"] > 8 * 3000.0 and block["warnings"] == []
+
+
+def test_unit_warnings_reach_the_manifest_and_stderr(tmp_path, capsys):
+    csv = _csv(tmp_path, FEET_KNOTS)
+    assert cli.main(["run", str(ROCKET), str(AKSARAY), "-n", "2", "--seed", "1", "--out",
+                     str(tmp_path), "--run-id", "ft", "--wind", str(csv), "--no-report"]) == 0
+    err = capsys.readouterr().err
+    manifest = json.loads((tmp_path / "ft" / "manifest.json").read_text())
+    (warning,) = [w for w in manifest["wind"]["warnings"] if "feet" in w]
+    assert warning in manifest["warnings"] and f"dispersion: warning: {warning}\n" in err
