@@ -307,8 +307,10 @@ def describe(inputs, apogee_agl_m=None, *, env=None, wind_file=None, wind_time=N
     Warnings: a sounding station more than :data:`MAX_STATION_DISTANCE_KM` from the pad (with
     the great-circle distance); wind data whose lowest level is above the pad (held below it),
     or that stop below the apogee or below the pad (:func:`coverage_warning`); a CSV profile
-    whose first height equals the site's elevation (its heights are AGL; MSL given?). Missing
-    station facts give no warning and no error. A sounding file is read again here for its
+    whose first height equals the site's elevation (its heights are AGL; MSL given?); numbers
+    that look like other units (:func:`unit_warnings`: a storm near the ground, a CSV profile
+    far taller than the flight), for the nominal wind and each member file. Missing station
+    facts give no warning and no error. A sounding file is read again here for its
     station facts (the environment keeps only its levels), and a weather file
     (:mod:`dispersion.weather`) for its grid points, time steps and variables: ``weather`` is
     :meth:`dispersion.weather.Profile.record`.

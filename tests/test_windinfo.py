@@ -429,3 +429,20 @@ def test_unit_warnings_reach_the_manifest_and_stderr(tmp_path, capsys):
     manifest = json.loads((tmp_path / "ft" / "manifest.json").read_text())
     (warning,) = [w for w in manifest["wind"]["warnings"] if "feet" in w]
     assert warning in manifest["warnings"] and f"dispersion: warning: {warning}\n" in err
+
+
+def test_each_member_file_is_checked_for_units(tmp_path):
+    good = _csv(tmp_path, "altitude_m,speed_mps,from_deg\n0,3,270\n5000,9,280\n", name="a.csv")
+    feet = _csv(tmp_path, FEET_KNOTS, name="b.csv")
+    inputs = runner.load_inputs(ROCKET, AKSARAY, None, None, [good, feet])
+    (warning,) = windinfo.describe(inputs, 3000.0)["warnings"]
+    assert warning.startswith(str(feet.resolve())) and "feet" in warning
+
+
+def test_many_data_levels_are_thinned_evenly(tmp_path):
+    rows = "\n".join(f"{h},{5 + h / 1000:.3f},270" for h in range(0, 4000, 5))
+    csv = _csv(tmp_path, "altitude_m,speed_mps,from_deg\n" + rows + "\n")
+    prof = windinfo.describe(runner.load_inputs(ROCKET, AKSARAY, csv), 3000.0)["profile"]
+    data = [h for h, n in zip(prof["height_agl_m"], prof["node"]) if n == "data"]
+    assert len(data) == windinfo.MAX_DATA_LEVELS and data[0] == 0.0
+    assert max(np.diff(data)) <= 25.0  # evenly: every 4th or 5th of the 5 m levels
