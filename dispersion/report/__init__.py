@@ -21,8 +21,10 @@ Modules, each importing only those above it:
 - :mod:`~dispersion.report.figures`: every matplotlib figure (apogee histogram, landing maps, wind
   flown, weather members), :func:`render_figures` and :func:`png_bytes`; matplotlib is imported
   only by :func:`pyplot`, when a figure is drawn, so importing this package does not import it;
-- :mod:`~dispersion.report.scenarios`: the verdict, each scenario's section, the sensitivity ranking;
-- :mod:`~dispersion.report.weather_members`: the "Weather members" section of member runs;
+- :mod:`~dispersion.report.scenarios`: the verdict (saying when the run flew the embedded
+  demonstration inputs), each scenario's section, the sensitivity ranking;
+- :mod:`~dispersion.report.weather_members`: the "Weather members" section of member runs (with
+  each time step's own verdict) and the verdict box's note on them (their span, the nominal member);
 - :mod:`~dispersion.report.sections`: the inputs (rocket and motor, rail, parachutes,
   uncertainties, boundary, wind, input files), input warnings and wall time;
 - :mod:`~dispersion.report.page`: :func:`write_report`, the page composed from the above, with its
