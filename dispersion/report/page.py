@@ -187,7 +187,8 @@ def write_report(run_dir, summary=None, max_outside=1e-3, exports=True):
         f"<h1>Range safety report: {escape(rocket_name)} at {escape(site_name)}</h1>",
         f"<p>Run <span class='mono'>{escape(summary.get('run_id'))}</span>, created {escape(manifest.get('created'))}, "
         f"{num(summary.get('samples'))} simulated rockets.</p>",
-        verdict_html(summary, max_outside, manifest, members_verdict_html(summary, manifest, max_outside)),
+        verdict_html(summary, max_outside, manifest,
+                     members_verdict_html(summary, manifest, max_outside), run_dir),
         input_warnings_html(manifest, summary),
     ]
     warnings = list(summary.get("notes") or [])

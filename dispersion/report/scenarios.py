@@ -39,12 +39,13 @@ def demonstration_inputs(manifest, summary):
             f"(dispersion run ROCKET.toml SITE.toml).")
 
 
-def verdict_html(summary, max_outside, manifest=None, note=""):
+def verdict_html(summary, max_outside, manifest=None, note="", run_dir=None):
     """The verdict box: GO, NO-GO or NO VERDICT (no boundary), with the criterion and the reasons;
     headed by what the run flew when that was the embedded demonstration inputs
     (:func:`demonstration_inputs`), then ``note`` (HTML: a weather-member run's span and nominal
-    member, :func:`dispersion.report.weather_members.members_verdict_html`)."""
-    code, lines = stats.verdict(summary, max_outside)
+    member, :func:`dispersion.report.weather_members.members_verdict_html`). ``run_dir``: the
+    run's directory, for the command that finishes an incomplete run."""
+    code, lines = stats.verdict(summary, max_outside, run_dir)
     crit = (f"Criterion: in every scenario, the one-sided 95 % upper confidence bound on the probability "
             f"of landing outside the range boundary must not exceed {max_outside:.1e}.")
     detail = "<br>".join(escape(x) for x in lines if not x.startswith("GO:"))
