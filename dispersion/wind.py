@@ -24,7 +24,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import lfilter
 
 from dispersion.atmosphere import Atmosphere, geometric_from_geopotential
 from dispersion.errors import ConfigError
@@ -665,9 +664,12 @@ def draw_turbulence(rng, n_rockets, altitude_grid_m, std_mps, correlation_length
     -----
     An exact discretisation of the Ornstein-Uhlenbeck process on a uniform grid, the AR(1)
     recursion x_k = phi x_(k-1) + std sqrt(1 - phi^2) e_k with phi = exp(-dz/L), run along
-    axis 1 by ``scipy.signal.lfilter``. Its initial state is phi x_(-1) with x_(-1) drawn from
-    the stationary N(0, std^2), so the process is stationary from the first level. Draws:
-    one ``rng.standard_normal((2, N, M + 1))``, east then north.
+    axis 1, level by level over all rockets at once. Its initial state is phi x_(-1) with
+    x_(-1) drawn from the stationary N(0, std^2), so the process is stationary from the first
+    level. Draws: one ``rng.standard_normal((2, N, M + 1))``, east then north. Each level is
+    ``gain * e_k + phi * x_(k-1)``, the operations ``scipy.signal.lfilter([gain], [1, -phi])``
+    performs, so the values are its own bit for bit (tested); it is written out because
+    importing ``scipy.signal`` cost every command 1.6 s of start-up, two thirds of it.
     """
     grid = np.asarray(altitude_grid_m, dtype=float)
     n = int(n_rockets)
@@ -688,10 +690,11 @@ def draw_turbulence(rng, n_rockets, altitude_grid_m, std_mps, correlation_length
         return np.zeros((n, 0)), np.zeros((n, 0))
     phi = math.exp(-dz[0] / length) if m > 1 else 0.0
     gain = std * math.sqrt(1.0 - phi * phi)
-    initial = phi * std * noise[:, :, :1]  # phi x_(-1), shape (2, N, 1)
     out = np.empty((2, n, m))
-    for c in range(2):
-        out[c], _ = lfilter([gain], [1.0, -phi], noise[c, :, 1:], axis=1, zi=initial[c])
+    state = phi * std * noise[:, :, 0]  # phi x_(-1), shape (2, N): lfilter's initial state
+    for k in range(m):
+        out[:, :, k] = gain * noise[:, :, k + 1] + state
+        state = phi * out[:, :, k]
     return out[0], out[1]
 
 

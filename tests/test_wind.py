@@ -1,5 +1,6 @@
 """Wind profiles, wind files, soundings and turbulence."""
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -325,3 +326,21 @@ def test_turbulence_edge_cases():
         draw_turbulence(rng, 2, np.array([0.0, 10.0, 30.0]), 1.0, 100.0)
     with pytest.raises(ConfigError, match="correlation_length_m"):
         draw_turbulence(rng, 2, np.arange(3.0), 1.0, 0.0)
+
+
+@pytest.mark.parametrize("n, m, std, length", [(500, 600, 1.0, 400.0), (7, 1, 2.0, 50.0),
+                                               (5, 2, 0.5, 1e-3), (3, 50, 1.5, 1e9)])
+def test_turbulence_recursion_is_lfilter_bit_for_bit(n, m, std, length):
+    """draw_turbulence runs the AR(1) recursion itself (importing scipy.signal cost 1.6 s of
+    start-up); its values are scipy.signal.lfilter's on the same draws, exactly."""
+    from scipy.signal import lfilter
+
+    grid = np.arange(m) * 50.0
+    east, north = draw_turbulence(np.random.default_rng(4), n, grid, std, length)
+    noise = np.random.default_rng(4).standard_normal((2, n, m + 1))
+    phi = math.exp(-50.0 / length) if m > 1 else 0.0
+    gain = std * math.sqrt(1.0 - phi * phi)
+    initial = phi * std * noise[:, :, :1]
+    for c, got in enumerate((east, north)):
+        want, _ = lfilter([gain], [1.0, -phi], noise[c, :, 1:], axis=1, zi=initial[c])
+        assert np.array_equal(got, want)
