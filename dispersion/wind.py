@@ -693,8 +693,10 @@ def draw_turbulence(rng, n_rockets, altitude_grid_m, std_mps, correlation_length
     out = np.empty((2, n, m))
     state = phi * std * noise[:, :, 0]  # phi x_(-1), shape (2, N): lfilter's initial state
     for k in range(m):
-        out[:, :, k] = gain * noise[:, :, k + 1] + state
-        state = phi * out[:, :, k]
+        level = gain * noise[:, :, k + 1]
+        level += state
+        out[:, :, k] = level
+        state = phi * level
     return out[0], out[1]
 
 
