@@ -115,7 +115,7 @@ def test_own_inputs_get_no_demonstration_words(demo_run, tmp_path):
 
     def own(m, s):
         for d in (m["rocket"], m["site"], s["rocket"], s["site"]):
-            d["default"] = False
+            d["default"] = d["demonstration"] = False
         m["warnings"], s["warnings"], m["wind"]["warnings"] = [], [], []
 
     text = _rerender(src, tmp_path, manifest, summary, own)
@@ -127,7 +127,8 @@ def test_a_demonstration_site_alone_is_said(demo_run, tmp_path):
     src, manifest, summary, _ = demo_run
 
     def site_only(m, s):
-        m["rocket"]["default"] = s["rocket"]["default"] = False
+        for d in (m["rocket"], s["rocket"]):
+            d["default"] = d["demonstration"] = False
 
     text = _rerender(src, tmp_path, manifest, summary, site_only)
     verdict = _verdict(text)
@@ -149,3 +150,26 @@ def test_old_run_of_demonstration_inputs_still_says_so(demo_run, tmp_path):
     items = re.findall(r"<li>(.*?)</li>", box)
     assert items[0].startswith("This run flew the embedded demonstration rocket and site")
     assert items[1] == "Other input warnings: not recorded for this run (written by an older version)."
+
+
+def test_a_copy_of_the_demonstration_site_is_the_demonstration(tmp_path, capsys):
+    """sites/aksaray.toml is the embedded site byte for byte: named by its path it is still the
+    demonstration (the manifest's ``demonstration``, by content), though not the built-in
+    default file; an edited copy is the user's own."""
+    from pathlib import Path
+
+    shipped = Path(__file__).resolve().parents[1] / "sites" / "aksaray.toml"
+    edited = tmp_path / "my-range.toml"
+    edited.write_text(shipped.read_text().replace("speed_mps = 4.0", "speed_mps = 4.5", 1))
+    assert "speed_mps = 4.5" in edited.read_text()
+    for site, demo in ((shipped, True), (edited, False)):
+        run_id = "copy" if demo else "edited"
+        assert cli.main(["run", "-n", "20", "--seed", "1", "--out", str(tmp_path), "--run-id",
+                         run_id, str(Path(__file__).resolve().parents[1] / "configs" /
+                                     "thesis-rocket.toml"), str(site)]) == 0
+        capsys.readouterr()
+        m = json.loads((tmp_path / run_id / "manifest.json").read_text())
+        assert m["site"]["default"] is False and m["site"]["demonstration"] is demo
+        verdict = _verdict((tmp_path / run_id / "report.html").read_text())
+        said = "embedded demonstration site" in verdict or "rocket and site" in verdict
+        assert said == demo

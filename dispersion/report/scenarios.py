@@ -10,20 +10,23 @@ __all__ = ["verdict_html", "demonstration_inputs", "scenario_html", "ellipse_tab
 _DEMO_PARTS = {"rocket": ("parachutes", "dry mass"), "site": ("range boundary", "wind")}
 
 
-def _is_default(manifest, summary, what):
-    """Whether the run flew the embedded default ``what`` ("rocket" or "site"): the manifest's
-    ``default``, else the summary's copy of it."""
-    for record in ((manifest or {}).get(what), (summary or {}).get(what)):
-        if isinstance(record, dict) and record.get("default") is not None:
-            return bool(record["default"])
+def _is_demonstration(manifest, summary, what):
+    """Whether the run flew the embedded demonstration ``what`` ("rocket" or "site"): the
+    manifest's ``demonstration`` (the embedded file or a copy of it), else the summary's copy;
+    for a run written before that was recorded, ``default`` (the embedded file itself)."""
+    for key in ("demonstration", "default"):
+        for record in ((manifest or {}).get(what), (summary or {}).get(what)):
+            if isinstance(record, dict) and record.get(key) is not None:
+                return bool(record[key])
     return False
 
 
 def demonstration_inputs(manifest, summary):
     """One sentence when the run flew the embedded demonstration rocket or site (the inputs
-    ``dispersion run`` takes when none is given: ``manifest["rocket"]["default"]``,
-    ``manifest["site"]["default"]``), else None. Plain text, not escaped."""
-    which = [w for w in ("rocket", "site") if _is_default(manifest, summary, w)]
+    ``dispersion run`` takes when none is given, or a copy of them: ``manifest["rocket"]
+    ["demonstration"]``, ``manifest["site"]["demonstration"]``), else None. Plain text, not
+    escaped."""
+    which = [w for w in ("rocket", "site") if _is_demonstration(manifest, summary, w)]
     if not which:
         return None
     paths = [str(((manifest or {}).get(w) or {}).get("path") or ((summary or {}).get(w) or {}).get("path") or "")

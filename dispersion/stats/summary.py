@@ -333,17 +333,20 @@ def _sensitivity(run_dir, manifest, flown, landing):
 
 
 def _names(manifest, site_cfg):
-    """The ``rocket`` and ``site`` blocks: names, paths, whether the embedded default."""
-    rocket_cfg = (manifest.get("rocket") or {}).get("config") or {}
+    """The ``rocket`` and ``site`` blocks: names, paths, whether the embedded default file and
+    whether the embedded demonstration inputs (that file or a copy of it; a run written before
+    this was recorded: None)."""
+    rocket, site = manifest.get("rocket") or {}, manifest.get("site") or {}
+    rocket_cfg = rocket.get("config") or {}
     return {
-        "rocket": {"name": rocket_cfg.get("name"),
-                   "path": (manifest.get("rocket") or {}).get("path"),
-                   "default": (manifest.get("rocket") or {}).get("default")},
+        "rocket": {"name": rocket_cfg.get("name"), "path": rocket.get("path"),
+                   "default": rocket.get("default"),
+                   "demonstration": rocket.get("demonstration")},
         "site": {
             **{k: site_cfg.get(k) for k in ("name", "latitude_deg", "longitude_deg",
                                             "elevation_m", "wind")},
-            "path": (manifest.get("site") or {}).get("path"),
-            "default": (manifest.get("site") or {}).get("default")},
+            "path": site.get("path"), "default": site.get("default"),
+            "demonstration": site.get("demonstration")},
     }
 
 
