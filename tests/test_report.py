@@ -450,14 +450,15 @@ def test_old_manifest_renders_with_not_recorded_lines(real_run, tmp_path):
     m = _copy.deepcopy(manifest)
     for key in ("wind", "inputs", "warnings"):
         m.pop(key, None)
-    for key in ("default",):
+    for key in ("default", "demonstration"):
         m["rocket"].pop(key, None)
         m["site"].pop(key, None)
     (run / "manifest.json").write_text(json.dumps(m))
     s = stats.read_summary(src)
     s.pop("warnings", None)
     for key in ("rocket", "site"):
-        s[key].pop("default", None)
+        for flag in ("default", "demonstration"):
+            s[key].pop(flag, None)
     for blk in s["landing"].values():
         blk.pop("boundary_margin_m", None)
     text = report.write_report(run, s, exports=False).read_text()
