@@ -209,7 +209,7 @@ def _cmd_run(args) -> int:
     print(stats.format_summary(summary))
     code, lines = stats.verdict(summary, args.max_outside, run_dir)
     print(lines[0] if code != 2 else "no range boundary: no go / no-go verdict")
-    session = json.loads((run_dir / "manifest.json").read_text()).get("sessions", [{}])[-1]
+    session = rundir.load_manifest(run_dir).get("sessions", [{}])[-1]
     print(_wall_time_line(wall, session, resumed=args.resume, report=not args.no_report))
     print(f"results: {run_dir} (`{_check_command(run_dir)}` gives the go / no-go exit code)")
     if failed is not None:

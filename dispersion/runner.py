@@ -164,12 +164,12 @@ def is_default(path, default) -> bool:
     return Path(path).resolve() == Path(default).resolve()
 
 
-def is_demonstration(cfg, default, load) -> bool:
-    """Whether a loaded config flies the embedded demonstration inputs: the embedded default
-    itself, or any copy of it (``sites/aksaray.toml`` is one), found by :func:`config.digest`,
-    which hashes the resolved config and its files' contents, not their paths. ``load`` reads
-    the default (``config.load_rocket`` or ``config.load_site``)."""
-    return is_default(cfg.path, default) or config.digest(cfg) == config.digest(load(default))
+def is_demonstration(path, digest, default, load) -> bool:
+    """Whether a config (its file ``path`` and its :func:`config.digest`, which hashes the
+    resolved config and its files' contents, not their paths) flies the embedded
+    demonstration inputs: the embedded default itself, or any copy of it (``sites/aksaray.toml``
+    is one). ``load`` reads the default (``config.load_rocket`` or ``config.load_site``)."""
+    return is_default(path, default) or digest == config.digest(load(default))
 
 
 def describe_inputs(inputs: Inputs) -> list[str]:
@@ -424,13 +424,14 @@ def new_manifest(inputs: Inputs, run_id: str, entropy: int, sampler: str, n: int
         "scenarios": list(inputs.vehicle.scenarios),
         "rocket": {"path": str(inputs.rocket.path), "sha256": digests["rocket"],
                    "default": is_default(inputs.rocket.path, config.default_rocket_path()),
-                   "demonstration": is_demonstration(inputs.rocket, config.default_rocket_path(),
+                   "demonstration": is_demonstration(inputs.rocket.path, digests["rocket"],
+                                                     config.default_rocket_path(),
                                                      config.load_rocket),
                    "config": config.to_dict(inputs.rocket)},
         "site": {"path": str(inputs.site.path), "sha256": digests["site"],
                  "default": is_default(inputs.site.path, config.default_site_path()),
-                 "demonstration": is_demonstration(inputs.site, config.default_site_path(),
-                                                   config.load_site),
+                 "demonstration": is_demonstration(inputs.site.path, digests["site"],
+                                                   config.default_site_path(), config.load_site),
                  "config": site_cfg},
         "wind_file": ({"path": str(inputs.wind_file), "sha256": digests["wind"],
                        "time": inputs.wind_time} if inputs.wind_file else None),
