@@ -37,7 +37,8 @@ from shapely.validation import explain_validity
 from dispersion import geo
 from dispersion.errors import ConfigError
 
-__all__ = ["validate", "enu_vertices", "polygon", "contains", "ellipse_margin_m"]
+__all__ = ["validate", "enu_vertices", "polygon", "contains", "ellipse_margin_m",
+           "shape_margin_m"]
 
 KEY = "[range] `boundary_deg`"
 MIN_WIDTH_M = 0.1  # mean width (2 area / perimeter of the hull) below which points are "on a line"
@@ -223,6 +224,48 @@ def ellipse_margin_m(boundary, center_east_m, center_north_m, semi_major_m, semi
     # The farthest point is inside the ellipse: bisection. Any point of E is within b of the
     # outline, so the overshoot is below over + b (+ the outline error).
     lo, hi = over, (over + b + half_edge) / cos_arc + 1e-6
+    while hi - lo > 0.01:
+        mid = 0.5 * (lo + hi)
+        if poly.buffer(mid, quad_segs=_QUAD_SEGS).covers(shape):
+            hi = mid
+        else:
+            lo = mid
+    return -hi
+
+
+def shape_margin_m(boundary, shape):
+    """Signed distance from a polygonal region (a landing zone) to the range boundary. [m]
+
+    Parameters
+    ----------
+    boundary : (east, north) tuple or shapely.Polygon
+        See :func:`polygon`. [m]
+    shape : shapely (Multi)Polygon
+        The region, on the pad's tangent plane. [m]
+
+    Returns
+    -------
+    float or None
+        As :func:`ellipse_margin_m`: positive (or 0), the region lies wholly inside and this is
+        its smallest distance to the boundary line (GEOS, exact for the polygons); negative,
+        minus the largest distance by which it reaches outside: the largest distance of its
+        vertices from the range, checked by covering the region with the range grown by that
+        much (GEOS buffer, grown by 1 / cos(pi/256) to be sure of the arcs) and otherwise found
+        by bisection to 0.01 m (a point inside an edge or inside the region can lie farther out
+        than every vertex when the outside reaches in). None for an empty region.
+    """
+    poly = polygon(boundary)
+    if shape is None or shape.is_empty:
+        return None
+    if poly.covers(shape):
+        return float(shapely.distance(poly.exterior, shape))
+    xy = shapely.get_coordinates(shape)
+    over = float(np.max(shapely.distance(poly, shapely.points(xy))))
+    cos_arc = math.cos(math.pi / (4 * _QUAD_SEGS))
+    if over > 0.0 and poly.buffer(over / cos_arc + 1e-6, quad_segs=_QUAD_SEGS).covers(shape):
+        return -over
+    x0, y0, x1, y1 = shape.bounds
+    lo, hi = over, (over + math.hypot(x1 - x0, y1 - y0)) / cos_arc + 1e-6
     while hi - lo > 0.01:
         mid = 0.5 * (lo + hi)
         if poly.buffer(mid, quad_segs=_QUAD_SEGS).covers(shape):

@@ -31,6 +31,7 @@ from dispersion.stats.clouds import (
 )
 from dispersion.stats.member_split import MemberMoments, member_codes, members_summary
 from dispersion.stats.moments import Moments, moment_stats, quantiles, spearman
+from dispersion.stats.zones import landing_zones
 
 __all__ = ["SUMMARY_VERSION", "EXTRA_OUTPUTS", "summarize", "write_summary", "read_summary",
            "check"]
@@ -103,12 +104,14 @@ def summarize(run_dir):
     bnd = boundary_enu(site_cfg)
     bpoly = range_boundary.polygon(bnd) if bnd is not None else None
     flown = _Pass1(run_dir, bpoly)
-    blocks = {name: ellipse_block(flown.moments[name], d2, site_cfg)
-              for name, d2 in _mahalanobis_pass(run_dir, flown.moments).items()}
+    d2 = _mahalanobis_pass(run_dir, flown.moments)
+    blocks = {name: ellipse_block(flown.moments[name], d2[name], site_cfg) for name in d2}
+    zones = landing_zones(run_dir, flown.moments, d2, site_cfg, bpoly)
     recorded = manifest.get("scenarios")
     scenarios = (list(recorded) if recorded
                  else [s for s in SCENARIOS if flown.moments[f"landing_{s}"].n])
-    landing = {s: _landing_block(s, blocks[f"landing_{s}"], flown, s in scenarios, bpoly)
+    landing = {s: {**_landing_block(s, blocks[f"landing_{s}"], flown, s in scenarios, bpoly),
+                   **zones[s]}
                for s in SCENARIOS}
     rule = manifest.get("until_decided")
     if rule:

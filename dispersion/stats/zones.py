@@ -1,0 +1,493 @@
+"""Landing zones that follow the cloud: highest-density regions with a distribution-free
+tolerance statement (issue 21).
+
+What a zone is
+--------------
+The zone at level p is the region where a kernel estimate of the landing density is at least a
+threshold, the threshold chosen so that, with confidence gamma (0.95), the zone holds at least
+the fraction p of *future* landings of the same configuration. It follows the cloud: a run over
+weather members gives one island per cluster, a wind that turns with height a bent zone.
+
+How it is built (split conformal / tolerance region)
+----------------------------------------------------
+1. The landings are split in two halves by a hash of ``sample_id`` (:func:`build_half`): the
+   split does not follow the order of a Latin-hypercube or Sobol' design.
+2. *Build half*: a Gaussian kernel density estimate f on a grid, in coordinates whitened by the
+   cloud's sample covariance (u = Lambda^-1/2 V^T (x - mean)), with one bandwidth h in those
+   coordinates, i.e. the kernel covariance h^2 S ("sphering", Wand & Jones, *JASA* 88 (1993)
+   520). The estimate is binned (linear binning) and convolved by FFT (Wand, *J. Comput. Graph.
+   Stat.* 3 (1994) 433). h minimises the least-squares cross-validation score (Rudemo, *Scand. J.
+   Stat.* 9 (1982) 65; Bowman, *Biometrika* 71 (1984) 353), computed on the same bins, over
+   [one grid cell, twice the normal-reference n^(-1/6)]: cross-validation follows the clusters
+   of a clustered cloud where the normal-reference (Scott) rule, made for one Gaussian,
+   over-smooths them.
+3. *Calibration half* (m landings): each landing's score is f at its point (bilinear on the
+   grid; 0 beyond it). With the scores sorted, s_(1) <= ... <= s_(m), the region
+   {f >= s_(k)} holds a future landing with probability C = 1 - G(s_(k)), G the distribution of
+   the score of a future landing; G(s_(k)) is the k-th order statistic of m uniforms, so
+   C ~ Beta(m - k + 1, k) whatever the landing distribution and the estimate (Wilks, *Ann. Math.
+   Stat.* 12 (1941) 91; the split construction of Lei, Robins & Wasserman, *JASA* 108 (2013)
+   278). P(C >= p) = P(Binomial(m, 1 - p) >= k); the zone takes the largest k for which this is
+   at least gamma (:func:`wilks_rank`). No k exists when p^m > 1 - gamma (m < 299 at p = 0.99,
+   gamma = 0.95): then there is no zone, and the block says why.
+4. The outline is the level line f = s_(k) traced on the grid (marching squares, contourpy),
+   one or more polygons with holes (shapely), mapped back to metres east / north of the pad and
+   to WGS84.
+
+The statement holds for independent rockets (the ``random`` sampler) of the configuration
+flown, as the Monte Carlo draws them; with ``lhs`` or ``sobol`` it is approximate. The
+outline is the grid's: it differs from the exact level set by less than a grid cell
+(``zones_method.cell_m``).
+"""
+
+import functools
+import math
+
+import contourpy
+import numpy as np
+import shapely
+from scipy import special
+
+from dispersion import boundary as range_boundary
+from dispersion import geo, rundir
+from dispersion.flight import SCENARIOS
+from dispersion.stats.clouds import ok_points, pad_origin, principal_axes
+
+__all__ = ["ZONE_P", "ZONE_CONFIDENCE", "GRID_CELLS", "build_half", "wilks_rank",
+           "min_calibration", "Whitening", "DensityGrid", "zone_list", "zones_from_points",
+           "landing_zones"]
+
+
+ZONE_P = (0.50, 0.90, 0.95, 0.99)
+ZONE_CONFIDENCE = 0.95
+#: Cells per side of the whitened grid (padded to twice that for the FFT)
+GRID_CELLS = 512
+#: Half-width of the grid in whitened units at most: landings farther than this many standard
+#: deviations of the cloud from its mean score 0 and lie outside every zone
+MAX_RADIUS = 12.0
+#: Bandwidths tried by cross-validation (geometric grid)
+N_BANDWIDTHS = 40
+
+
+def build_half(sample_id):
+    """True for the rockets whose landings build the density, False for those that calibrate
+    it: one bit of a 64-bit mix of ``sample_id`` (splitmix64's finaliser, Steele, Lea & Flood,
+    OOPSLA 2014), so the halves are a fair coin per rocket whatever the design's order."""
+    z = np.asarray(sample_id).astype(np.uint64)
+    with np.errstate(over="ignore"):
+        z = (z + np.uint64(0x9E3779B97F4A7C15))
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        z = z ^ (z >> np.uint64(31))
+    return (z >> np.uint64(63)) == 0
+
+
+def wilks_rank(m, p, confidence=ZONE_CONFIDENCE):
+    """Largest rank k (1-based) such that the region above the k-th smallest of m calibration
+    scores holds at least p of future landings with the given confidence, and that confidence.
+
+    P(coverage >= p) = P(Binomial(m, 1 - p) >= k) = I_{1-p}(k, m - k + 1) (regularised
+    incomplete beta), decreasing in k. Returns (0, None) when even k = 1 falls short.
+    """
+    if m < 1:
+        return 0, None
+    k = np.arange(1, m + 1)
+    conf = special.betainc(k, m - k + 1, 1.0 - p)
+    good = np.flatnonzero(conf >= confidence)
+    if good.size == 0:
+        return 0, None
+    i = int(good[-1])
+    return i + 1, float(conf[i])
+
+
+def min_calibration(p, confidence=ZONE_CONFIDENCE):
+    """Fewest calibration landings for which a zone at p exists: p^m <= 1 - confidence."""
+    return math.ceil(math.log(1.0 - confidence) / math.log(p) - 1e-12)
+
+
+class Whitening:
+    """The affine map from metres east / north to the cloud's whitened coordinates and back.
+
+    ``ok`` is False for a degenerate cloud (fewer than 3 points or a zero principal axis: every
+    landing on a line or at one point), which has no zones.
+    """
+
+    def __init__(self, mean, lam, vec, n):
+        self.mean = np.asarray(mean, float)
+        self.lam = np.asarray(lam, float)
+        self.vec = np.asarray(vec, float)
+        self.ok = bool(n >= 3 and self.lam[1] > 0.0)
+        if self.ok:
+            self.to_enu = self.vec * np.sqrt(self.lam)  # x - mean = to_enu @ u
+            self.to_u = np.linalg.inv(self.to_enu)
+
+    def u(self, east, north):
+        """Whitened coordinates, shape (k, 2)."""
+        d = np.column_stack([np.asarray(east, float) - self.mean[0],
+                             np.asarray(north, float) - self.mean[1]])
+        return d @ self.to_u.T
+
+    def affine(self):
+        """Shapely's affine parameters [a, b, d, e, xoff, yoff] for u -> (east, north)."""
+        a = self.to_enu
+        return [a[0, 0], a[0, 1], a[1, 0], a[1, 1], self.mean[0], self.mean[1]]
+
+
+class DensityGrid:
+    """A binned Gaussian kernel estimate on a square grid of whitened coordinates.
+
+    Parameters
+    ----------
+    radius : float
+        The grid spans [-R, R]^2 with R = radius + a margin of 3 largest bandwidths (radius
+        clipped at :data:`MAX_RADIUS`). [whitened units]
+    n_expected : int
+        Points expected in the build half, for the bandwidth range.
+    cells : int
+        Cells per side.
+    """
+
+    def __init__(self, radius, n_expected, cells=GRID_CELLS):
+        self.h_ref = max(n_expected, 2) ** (-1.0 / 6.0)  # normal reference, 2-D sphered
+        self.h_max = 2.0 * self.h_ref
+        r = min(float(radius), MAX_RADIUS) + 3.0 * self.h_max
+        self.cells = int(cells)
+        self.lo = -r
+        self.d = 2.0 * r / (self.cells - 1)  # grid nodes at lo + i d, i = 0 .. cells - 1
+        self.counts = np.zeros((self.cells, self.cells))  # [iy, ix], linear binning
+        self.n = 0
+        self.self_terms = np.zeros(3)  # sums of corner-weight products at 0, d, d sqrt 2
+        self.h = None
+        self.f = None
+
+    def _cell(self, u):
+        """Lower-left node index (ix, iy) and fractions (fx, fy); ``inside`` marks the points
+        within the grid."""
+        gx = (u[:, 0] - self.lo) / self.d
+        gy = (u[:, 1] - self.lo) / self.d
+        inside = (gx >= 0) & (gy >= 0) & (gx < self.cells - 1) & (gy < self.cells - 1)
+        gx, gy = gx[inside], gy[inside]
+        ix, iy = np.floor(gx).astype(np.intp), np.floor(gy).astype(np.intp)
+        return inside, ix, iy, gx - ix, gy - iy
+
+    def add(self, u):
+        """Bin build-half points (k, 2) (linear binning; points beyond the grid are counted in
+        n and carry no weight on it)."""
+        self.n += u.shape[0]
+        inside, ix, iy, fx, fy = self._cell(u)
+        w = ((1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy)
+        flat = self.counts.reshape(-1)
+        c = self.cells
+        for (dx, dy), wk in zip(((0, 0), (1, 0), (0, 1), (1, 1)), w):
+            flat += np.bincount((iy + dy) * c + ix + dx, weights=wk, minlength=c * c)
+        w00, w10, w01, w11 = w
+        self.self_terms += (
+            float(np.sum(w00**2 + w10**2 + w01**2 + w11**2)),
+            float(2.0 * np.sum(w00 * w10 + w01 * w11 + w00 * w01 + w10 * w11)),
+            float(2.0 * np.sum(w00 * w11 + w10 * w01)),
+        )
+
+    def _spectrum(self):
+        m = 2 * self.cells
+        spec = np.fft.rfft2(self.counts, s=(m, m))
+        fy = np.fft.fftfreq(m, self.d)[:, None]
+        fx = np.fft.rfftfreq(m, self.d)[None, :]
+        return spec, fx * fx + fy * fy
+
+    def _transfer(self, f2, h):
+        """The Gaussian kernel's discrete transfer function (per unit area of a cell)."""
+        return np.exp(-2.0 * math.pi**2 * h * h * f2) / (self.d * self.d)
+
+    def lscv(self, h_values, spec=None):
+        """Least-squares cross-validation score of each bandwidth (binned, Parseval).
+
+        LSCV(h) = int f^2 - 2/n sum_i f_-i(X_i) = S(h sqrt 2)/n^2 - 2 (S(h) - D(h))/(n (n-1)),
+        S(h) = sum_ij K_h(X_i - X_j) on the bins, D(h) the binned self-pairs i = j. The kernel's
+        transfer function depends on the frequency only through k_x^2 + k_y^2 (an integer on
+        the padded grid), so the power spectrum is summed by that integer once and each
+        bandwidth costs one pass over the distinct values.
+        """
+        if spec is None:
+            spec = self._spectrum()
+        c_hat, _ = spec
+        m = 2 * self.cells
+        power = c_hat.real**2 + c_hat.imag**2
+        power[:, 1:-1] *= 2.0  # the rfft's half spectrum stands for both halves
+        by_k2 = np.bincount(_k2_index(m), weights=power.ravel())
+        k2 = np.flatnonzero(by_k2)  # ascending
+        pw = by_k2[k2]
+        f2 = k2 / (m * self.d) ** 2
+        n = max(self.n, 2)
+
+        def s_of(h):  # terms below exp(-40) of the largest are left out
+            j = int(np.searchsorted(f2, 40.0 / (2.0 * math.pi**2 * h * h)))
+            return float(pw[:j] @ self._transfer(f2[:j], h)) / (m * m)
+
+        out = []
+        for h in h_values:
+            s1, s2 = s_of(h), s_of(math.sqrt(2.0) * h)
+            k = np.exp(-np.array([0.0, self.d**2, 2.0 * self.d**2]) / (2 * h * h)) / (
+                2 * math.pi * h * h)
+            diag = float(self.self_terms @ k)
+            out.append(s2 / n**2 - 2.0 * (s1 - diag) / (n * (n - 1)))
+        return np.array(out)
+
+    def fit(self, h=None):
+        """Choose the bandwidth (cross-validation unless ``h`` is given) and smooth."""
+        spec = self._spectrum()
+        if h is None:
+            hs = np.geomspace(self.d, self.h_max, N_BANDWIDTHS)
+            score = self.lscv(hs, spec)
+            h = float(hs[int(np.argmin(score))])
+        self.h = float(h)
+        c_hat, f2 = spec
+        m = 2 * self.cells
+        f = np.fft.irfft2(c_hat * self._transfer(f2, self.h) * self.d**2, s=(m, m))
+        f = f[: self.cells, : self.cells] / (max(self.n, 1) * self.d**2)
+        self.f = np.clip(f, 0.0, None)  # FFT rounding below zero far from the points
+        return self
+
+    def score(self, u):
+        """The density (per whitened unit area) at points (k, 2): bilinear; 0 beyond the grid."""
+        out = np.zeros(u.shape[0])
+        inside, ix, iy, fx, fy = self._cell(u)
+        f = self.f
+        out[inside] = ((1 - fx) * (1 - fy) * f[iy, ix] + fx * (1 - fy) * f[iy, ix + 1]
+                       + (1 - fx) * fy * f[iy + 1, ix] + fx * fy * f[iy + 1, ix + 1])
+        return out
+
+    def region(self, level):
+        """The region {f >= level} as a shapely (Multi)Polygon in whitened coordinates."""
+        axis = self.lo + self.d * np.arange(self.cells)
+        gen = contourpy.contour_generator(axis, axis, self.f, name="serial",
+                                          fill_type=contourpy.FillType.OuterOffset)
+        points, offsets = gen.filled(level, np.inf)
+        polys = []
+        for pts, offs in zip(points, offsets):
+            rings = [pts[offs[i]:offs[i + 1]] for i in range(len(offs) - 1)]
+            polys.append(shapely.Polygon(rings[0], rings[1:]))
+        geom = shapely.MultiPolygon(polys) if polys else shapely.MultiPolygon()
+        geom = shapely.make_valid(geom)
+        return geom.simplify(0.25 * self.d, preserve_topology=True)
+
+
+@functools.lru_cache(maxsize=2)
+def _k2_index(m):
+    """k_x^2 + k_y^2 of every bin of an (m, m // 2 + 1) rfft2 spectrum, flattened."""
+    ky = np.fft.fftfreq(m, 1.0 / m).astype(np.int64)[:, None]
+    kx = np.arange(m // 2 + 1, dtype=np.int64)[None, :]
+    return (kx * kx + ky * ky).ravel()
+
+
+def _polygons(geom):
+    """A (Multi)Polygon as a list of polygons, each a list of rings (outer first, then holes),
+    each ring a list of [x, y] pairs (closed: first == last)."""
+    parts = [g for g in shapely.get_parts(geom) if isinstance(g, shapely.Polygon) and not g.is_empty]
+    return [[np.asarray(p.exterior.coords)] + [np.asarray(r.coords) for r in p.interiors]
+            for p in parts]
+
+
+def zone_list(grid, whitening, calib_scores, all_scores, site_origin, bpoly=None,
+              levels=ZONE_P, confidence=ZONE_CONFIDENCE, decimals=1):
+    """``landing.S.zones``: one block per level p.
+
+    Parameters
+    ----------
+    grid : DensityGrid
+        Fitted on the build half.
+    whitening : Whitening
+    calib_scores : ndarray, shape (m,)
+        The calibration half's scores.
+    all_scores : ndarray, shape (n,)
+        Every landing's score (both halves), for the in-sample containment.
+    site_origin : (lat0, lon0, h0)
+        The pad, for the WGS84 outlines.
+    bpoly : shapely.Polygon, optional
+        The range boundary in the pad's plane, for ``boundary_margin_m``.
+
+    Returns
+    -------
+    list of dict
+        p, confidence, available, area_m2, containment_in_sample, calibration_containment,
+        confidence_achieved, rank, n_calibrate, level_per_m2, polygon_count, boundary_margin_m,
+        polygons_enu_m (polygons of rings of [east, north] [m]), polygons_deg (the same as
+        [lon, lat] [deg], GeoJSON's order); or without a zone, ``available`` False and
+        ``note``.
+    """
+    calib = np.sort(np.asarray(calib_scores, float))
+    all_sorted = np.sort(np.asarray(all_scores, float))
+    m = calib.size
+    jac = math.sqrt(whitening.lam[0] * whitening.lam[1])  # m^2 per whitened unit area
+    lat0, lon0, h0 = site_origin
+    out = []
+    for p in levels:
+        blk = {"p": p, "confidence": confidence, "n_calibrate": int(m)}
+        k, achieved = wilks_rank(m, p, confidence)
+        if k == 0:
+            need = min_calibration(p, confidence)
+            blk.update(available=False, note=(
+                f"too few landings for a zone holding {p:.0%} of future landings with "
+                f"{confidence:.0%} confidence: {m} calibrate it, at least {need} needed "
+                f"(about {2 * need} rockets)"))
+            out.append(blk)
+            continue
+        level = float(calib[k - 1])
+        if not level > 0.0:
+            blk.update(available=False, note=(
+                "the landings beyond the density grid (more than "
+                f"{MAX_RADIUS:.0f} standard deviations from the mean) are too many for a zone "
+                f"at {p:.0%}"))
+            out.append(blk)
+            continue
+        geom = shapely.affinity.affine_transform(grid.region(level), whitening.affine())
+        polys = _polygons(geom)
+        inside = all_sorted.size - int(np.searchsorted(all_sorted, level, side="left"))
+        deg = []
+        for rings in polys:
+            deg_rings = []
+            for ring in rings:
+                la, lo, _ = geo.enu_to_geodetic(ring[:, 0], ring[:, 1], 0.0, lat0, lon0, h0)
+                deg_rings.append(np.column_stack([lo, la]).round(7).tolist())
+            deg.append(deg_rings)
+        blk.update(
+            available=True,
+            area_m2=float(geom.area),
+            containment_in_sample=inside / max(all_sorted.size, 1),
+            calibration_containment=(m - k + 1) / m,
+            confidence_achieved=achieved,
+            rank=k,
+            level_per_m2=level / jac,
+            polygon_count=len(polys),
+            boundary_margin_m=(range_boundary.shape_margin_m(bpoly, geom)
+                               if bpoly is not None else None),
+            polygons_enu_m=[[ring.round(decimals).tolist() for ring in rings] for rings in polys],
+            polygons_deg=deg,
+        )
+        out.append(blk)
+    return out
+
+
+def _method(grid, whitening, n_build, n_calibrate):
+    """``landing.S.zones_method``: how the zones were made, with the bandwidth in metres."""
+    sd = np.sqrt(whitening.lam)
+    return {
+        "density": "Gaussian kernel, covariance h^2 S (S the cloud's sample covariance), binned "
+                   "on a grid and convolved by FFT",
+        "bandwidth_rule": "least-squares cross-validation on the build half",
+        "bandwidth_h": grid.h,
+        "bandwidth_major_m": grid.h * float(sd[0]),
+        "bandwidth_minor_m": grid.h * float(sd[1]),
+        "bandwidth_normal_reference_h": grid.h_ref,
+        "bandwidth_at_grid_limit": bool(grid.h <= grid.d * (1 + 1e-9)),
+        "grid_cells": grid.cells,
+        "cell_m": [grid.d * float(sd[0]), grid.d * float(sd[1])],
+        "n_build": int(n_build),
+        "n_calibrate": int(n_calibrate),
+        "split": "by a hash of sample_id (splitmix64), half builds the density, half sets the "
+                 "threshold",
+        "tolerance": "Wilks: the zone holds at least p of future landings with the stated "
+                     "confidence (independent rockets of this configuration)",
+    }
+
+
+def _no_zones(reason, levels=ZONE_P, confidence=ZONE_CONFIDENCE):
+    return [{"p": p, "confidence": confidence, "available": False, "note": reason}
+            for p in levels]
+
+
+def zones_from_points(east, north, site_config=None, sample_id=None, bpoly=None,
+                      levels=ZONE_P, confidence=ZONE_CONFIDENCE, cells=GRID_CELLS, h=None):
+    """The zones of a cloud held in memory (tests, small callers); returns (zones, method).
+
+    ``sample_id`` defaults to 0 .. n-1 (the split's hash); ``h`` fixes the bandwidth in
+    whitened units instead of cross-validating it.
+    """
+    east = np.asarray(east, float)
+    north = np.asarray(north, float)
+    n = east.size
+    sid = np.arange(n) if sample_id is None else np.asarray(sample_id)
+    if n < 3:
+        return _no_zones("fewer than 3 landings", levels, confidence), None
+    mean = np.array([east.mean(), north.mean()])
+    lam, vec = principal_axes(np.cov(np.vstack([east, north])))
+    w = Whitening(mean, lam, vec, n)
+    if not w.ok:
+        return _no_zones("the landings lie on a line or at one point", levels, confidence), None
+    u = w.u(east, north)
+    half = build_half(sid)
+    grid = DensityGrid(float(np.sqrt(np.max(np.sum(u * u, axis=1)))), int(half.sum()), cells)
+    grid.add(u[half])
+    grid.fit(h)
+    scores = grid.score(u)
+    origin = pad_origin(site_config or {})
+    zl = zone_list(grid, w, scores[~half], scores, origin, bpoly, levels, confidence)
+    return zl, _method(grid, w, half.sum(), (~half).sum())
+
+
+def landing_zones(run_dir, moments, d2, site_config, bpoly=None):
+    """The zones of every landing scenario of a run, streamed over its parts (two passes: bin
+    the build half, then score every landing), never holding the landings themselves.
+
+    Parameters
+    ----------
+    run_dir : path-like
+    moments : dict
+        ``{"landing_<s>": Moments}`` from the summary's first pass (count, mean, covariance).
+    d2 : dict
+        ``{"landing_<s>": squared Mahalanobis distances}`` from its second pass (their largest
+        sizes the grid).
+    site_config : dict
+    bpoly : shapely.Polygon, optional
+        The range boundary, for each zone's ``boundary_margin_m``.
+
+    Returns
+    -------
+    dict
+        {scenario: {"zones": [...], "zones_method": {...} or None}}.
+    """
+    out, live = {}, {}
+    for s in SCENARIOS:
+        mo = moments[f"landing_{s}"]
+        if mo.n == 0:
+            out[s] = {"zones": [], "zones_method": None}
+            continue
+        lam, vec = principal_axes(mo.cov())
+        w = Whitening(mo.mean, lam, vec, mo.n)
+        if not w.ok:
+            out[s] = {"zones": _no_zones("the landings lie on a line or at one point"),
+                      "zones_method": None}
+            continue
+        radius = float(np.sqrt(np.max(d2[f"landing_{s}"])))
+        live[s] = (w, DensityGrid(radius, mo.n // 2))
+    if live:
+        cols = (["status", "sample_id"] + [f"landing_{s}_status" for s in live]
+                + [f"landing_{s}_{q}_m" for s in live for q in ("east", "north")])
+        kept = {s: ([], []) for s in live}
+        for step in ("bin", "score"):
+            row = 0
+            for b in rundir.iter_batches(run_dir, cols):
+                sid = b["sample_id"]
+                if not np.issubdtype(np.asarray(sid).dtype, np.integer):
+                    sid = np.arange(row, row + sid.size)  # a run written without sample_id
+                row += sid.size
+                for s, (w, grid) in live.items():
+                    ce, cn = f"landing_{s}_east_m", f"landing_{s}_north_m"
+                    m = ok_points(b, ce, cn)
+                    u = w.u(b[ce][m], b[cn][m])
+                    half = build_half(sid[m])
+                    if step == "bin":
+                        grid.add(u[half])
+                    else:
+                        sc = grid.score(u)
+                        kept[s][0].append(sc[~half])
+                        kept[s][1].append(sc)
+            if step == "bin":
+                for _, grid in live.values():
+                    grid.fit()
+        origin = pad_origin(site_config)
+        for s, (w, grid) in live.items():
+            calib = np.concatenate(kept[s][0])
+            scores = np.concatenate(kept[s][1])
+            out[s] = {"zones": zone_list(grid, w, calib, scores, origin, bpoly),
+                      "zones_method": _method(grid, w, grid.n, calib.size)}
+    return out
