@@ -20,7 +20,10 @@ How it is built (split conformal / tolerance region)
    Stat.* 9 (1982) 65; Bowman, *Biometrika* 71 (1984) 353), computed on the same bins, over
    [one grid cell, twice the normal-reference n^(-1/6)]: cross-validation follows the clusters
    of a clustered cloud where the normal-reference (Scott) rule, made for one Gaussian,
-   over-smooths them.
+   over-smooths them. That estimate is then the pilot of an adaptive one (Abramson's
+   square-root law, :meth:`DensityGrid.fit`): narrower kernels in the clusters, wider in the
+   sparse fringe, where one bandwidth sized for the clusters leaves an island round every
+   outlying landing.
 3. *Calibration half* (m landings): each landing's score is f at its point (bilinear on the
    grid; 0 beyond it). With the scores sorted, s_(1) <= ... <= s_(m), the region
    {f >= s_(k)} holds a future landing with probability C = 1 - G(s_(k)), G the distribution of
@@ -46,6 +49,7 @@ import math
 import contourpy
 import numpy as np
 import shapely
+from scipy import fft as sp_fft
 from scipy import special
 
 from dispersion import boundary as range_boundary
@@ -159,6 +163,7 @@ class DensityGrid:
         self.self_terms = np.zeros(3)  # sums of corner-weight products at 0, d, d sqrt 2
         self.h = None
         self.f = None
+        self.adaptive = None
 
     def _cell(self, u):
         """Lower-left node index (ix, iy) and fractions (fx, fy); ``inside`` marks the points
@@ -189,7 +194,7 @@ class DensityGrid:
 
     def _spectrum(self):
         m = 2 * self.cells
-        spec = np.fft.rfft2(self.counts, s=(m, m))
+        spec = sp_fft.rfft2(self.counts, s=(m, m))
         fy = np.fft.fftfreq(m, self.d)[:, None]
         fx = np.fft.rfftfreq(m, self.d)[None, :]
         return spec, fx * fx + fy * fy
@@ -232,8 +237,18 @@ class DensityGrid:
             out.append(s2 / n**2 - 2.0 * (s1 - diag) / (n * (n - 1)))
         return np.array(out)
 
-    def fit(self, h=None):
-        """Choose the bandwidth (cross-validation unless ``h`` is given) and smooth."""
+    def fit(self, h=None, adaptive=True):
+        """Choose the bandwidth (cross-validation unless ``h`` is given) and smooth.
+
+        With ``adaptive`` (the default) the fixed-bandwidth estimate is the pilot of Abramson's
+        square-root law (*Ann. Stat.* 10 (1982) 1217; Silverman, *Density Estimation*, 1986,
+        5.3): each point's bandwidth is h (f_pilot(X_i) / g)^(-1/2), g the geometric mean of
+        the pilot over the points, so the kernels narrow in the dense clusters and widen in
+        the sparse fringe, where one fixed h sized for the clusters leaves a spray of islands
+        around single landings. On the grid the local factor is taken at each node, rounded
+        to steps of a factor 1.25 (one FFT per step) and kept within [one cell, an eighth of
+        the padded grid] (no wrap-around).
+        """
         spec = self._spectrum()
         if h is None:
             hs = np.geomspace(self.d, self.h_max, N_BANDWIDTHS)
@@ -242,10 +257,36 @@ class DensityGrid:
         self.h = float(h)
         c_hat, f2 = spec
         m = 2 * self.cells
-        f = np.fft.irfft2(c_hat * self._transfer(f2, self.h) * self.d**2, s=(m, m))
-        f = f[: self.cells, : self.cells] / (max(self.n, 1) * self.d**2)
-        self.f = np.clip(f, 0.0, None)  # FFT rounding below zero far from the points
+        norm = max(self.n, 1) * self.d**2
+        f = self._smooth(c_hat * self._transfer(f2, self.h))
+        self.adaptive = None
+        if adaptive:
+            weights = self.counts[self.counts > 0]
+            pilot = f[self.counts > 0] / norm
+            if weights.size and np.all(pilot > 0):
+                g = math.exp(float(weights @ np.log(pilot)) / float(weights.sum()))
+                h_node = self.h * np.sqrt(g / np.maximum(f / norm, 1e-300))
+                h_node = np.clip(h_node, self.d, m * self.d / 16.0)
+                step = math.log(1.25)
+                cls = np.rint(np.log(h_node / self.h) / step).astype(int)
+                total = np.zeros_like(c_hat)
+                used = np.unique(cls[self.counts > 0])
+                for c in used:
+                    part = np.where((cls == c) & (self.counts > 0), self.counts, 0.0)
+                    hc = float(np.clip(self.h * math.exp(c * step), self.d, m * self.d / 16.0))
+                    total += sp_fft.rfft2(part, s=(m, m)) * self._transfer(f2, hc)
+                f = self._smooth(total)
+                self.adaptive = {"rule": "Abramson square-root law, pilot the fixed-h estimate",
+                                 "classes": int(used.size),
+                                 "factor_min": float(math.exp(used.min() * step)),
+                                 "factor_max": float(math.exp(used.max() * step))}
+        self.f = np.clip(f / norm, 0.0, None)  # FFT rounding below zero far from the points
         return self
+
+    def _smooth(self, product):
+        """Counts per node smoothed: the inverse FFT of spectrum x transfer, cropped."""
+        m = 2 * self.cells
+        return sp_fft.irfft2(product * self.d**2, s=(m, m))[: self.cells, : self.cells]
 
     def score(self, u):
         """The density (per whitened unit area) at points (k, 2): bilinear; 0 beyond the grid."""
@@ -379,6 +420,7 @@ def _method(grid, whitening, n_build, n_calibrate):
         "bandwidth_minor_m": grid.h * float(sd[1]),
         "bandwidth_normal_reference_h": grid.h_ref,
         "bandwidth_at_grid_limit": bool(grid.h <= grid.d * (1 + 1e-9)),
+        "adaptive": grid.adaptive,
         "grid_cells": grid.cells,
         "cell_m": [grid.d * float(sd[0]), grid.d * float(sd[1])],
         "n_build": int(n_build),
