@@ -58,7 +58,8 @@ from dispersion.flight import SCENARIOS
 from dispersion.stats.clouds import ok_points, pad_origin, principal_axes
 
 __all__ = ["ZONE_P", "ZONE_CONFIDENCE", "GRID_CELLS", "build_half", "wilks_rank",
-           "min_calibration", "Whitening", "DensityGrid", "zone_list", "zones_from_points",
+           "min_calibration", "Whitening", "DensityGrid", "zone_list", "zone_geometry",
+           "zones_from_points",
            "landing_zones"]
 
 
@@ -322,7 +323,7 @@ def _k2_index(m):
 
 def _polygons(geom):
     """A (Multi)Polygon as a list of polygons, each a list of rings (outer first, then holes),
-    each ring a list of [x, y] pairs (closed: first == last)."""
+    each ring an (k, 2) array of [x, y] (closed: first == last)."""
     parts = [g for g in shapely.get_parts(geom) if isinstance(g, shapely.Polygon) and not g.is_empty]
     return [[np.asarray(p.exterior.coords)] + [np.asarray(r.coords) for r in p.interiors]
             for p in parts]
@@ -330,7 +331,7 @@ def _polygons(geom):
 
 def zone_list(grid, whitening, calib_scores, all_scores, site_origin, bpoly=None,
               levels=ZONE_P, confidence=ZONE_CONFIDENCE, decimals=1):
-    """``landing.S.zones``: one block per level p.
+    """``landing.S.zones`` and ``landing.S.zones_unavailable``.
 
     Parameters
     ----------
@@ -348,64 +349,73 @@ def zone_list(grid, whitening, calib_scores, all_scores, site_origin, bpoly=None
 
     Returns
     -------
-    list of dict
-        p, confidence, available, area_m2, containment_in_sample, calibration_containment,
-        confidence_achieved, rank, n_calibrate, level_per_m2, polygon_count, boundary_margin_m,
-        polygons_enu_m (polygons of rings of [east, north] [m]), polygons_deg (the same as
-        [lon, lat] [deg], GeoJSON's order); or without a zone, ``available`` False and
-        ``note``.
+    zones : list of dict
+        One per level that has a zone (SPEC 3.4): p, confidence, area_m2 [m^2],
+        containment_in_sample, calibration_containment, confidence_achieved, rank,
+        n_calibrate, level_per_m2, polygon_count, boundary_margin_m [m],
+        ``polygons_enu_m`` (each polygon's outer ring, a closed list of [east, north] [m]),
+        ``holes_enu_m`` (per polygon, its holes' rings, usually none), ``polygons_deg`` and
+        ``holes_deg`` (the same as [latitude, longitude] [deg], as the site's boundary_deg).
+    unavailable : list of dict
+        p, confidence and ``note`` (why not) for each level without a zone.
     """
     calib = np.sort(np.asarray(calib_scores, float))
     all_sorted = np.sort(np.asarray(all_scores, float))
     m = calib.size
     jac = math.sqrt(whitening.lam[0] * whitening.lam[1])  # m^2 per whitened unit area
     lat0, lon0, h0 = site_origin
-    out = []
+
+    def deg(ring):
+        la, lo, _ = geo.enu_to_geodetic(ring[:, 0], ring[:, 1], 0.0, lat0, lon0, h0)
+        return np.column_stack([la, lo]).round(7).tolist()
+
+    zones, unavailable = [], []
     for p in levels:
-        blk = {"p": p, "confidence": confidence, "n_calibrate": int(m)}
         k, achieved = wilks_rank(m, p, confidence)
+        level = float(calib[k - 1]) if k else 0.0
         if k == 0:
             need = min_calibration(p, confidence)
-            blk.update(available=False, note=(
-                f"too few landings for a zone holding {p:.0%} of future landings with "
-                f"{confidence:.0%} confidence: {m} calibrate it, at least {need} needed "
-                f"(about {2 * need} rockets)"))
-            out.append(blk)
-            continue
-        level = float(calib[k - 1])
-        if not level > 0.0:
-            blk.update(available=False, note=(
-                "the landings beyond the density grid (more than "
-                f"{MAX_RADIUS:.0f} standard deviations from the mean) are too many for a zone "
-                f"at {p:.0%}"))
-            out.append(blk)
+            note = (f"too few landings for a zone holding {p:.0%} of future landings with "
+                    f"{confidence:.0%} confidence: {m} calibrate it, at least {need} needed "
+                    f"(about {2 * need} rockets)")
+        elif not level > 0.0:
+            note = ("the landings beyond the density grid (more than "
+                    f"{MAX_RADIUS:.0f} standard deviations from the mean) are too many for a "
+                    f"zone at {p:.0%}")
+        else:
+            note = None
+        if note is not None:
+            unavailable.append({"p": p, "confidence": confidence, "note": note})
             continue
         geom = shapely.affinity.affine_transform(grid.region(level), whitening.affine())
         polys = _polygons(geom)
         inside = all_sorted.size - int(np.searchsorted(all_sorted, level, side="left"))
-        deg = []
-        for rings in polys:
-            deg_rings = []
-            for ring in rings:
-                la, lo, _ = geo.enu_to_geodetic(ring[:, 0], ring[:, 1], 0.0, lat0, lon0, h0)
-                deg_rings.append(np.column_stack([lo, la]).round(7).tolist())
-            deg.append(deg_rings)
-        blk.update(
-            available=True,
-            area_m2=float(geom.area),
-            containment_in_sample=inside / max(all_sorted.size, 1),
-            calibration_containment=(m - k + 1) / m,
-            confidence_achieved=achieved,
-            rank=k,
-            level_per_m2=level / jac,
-            polygon_count=len(polys),
-            boundary_margin_m=(range_boundary.shape_margin_m(bpoly, geom)
-                               if bpoly is not None else None),
-            polygons_enu_m=[[ring.round(decimals).tolist() for ring in rings] for rings in polys],
-            polygons_deg=deg,
-        )
-        out.append(blk)
-    return out
+        zones.append({
+            "p": p,
+            "confidence": confidence,
+            "area_m2": float(geom.area),
+            "containment_in_sample": inside / max(all_sorted.size, 1),
+            "calibration_containment": (m - k + 1) / m,
+            "confidence_achieved": achieved,
+            "rank": k,
+            "n_calibrate": int(m),
+            "level_per_m2": level / jac,
+            "polygon_count": len(polys),
+            "boundary_margin_m": (range_boundary.shape_margin_m(bpoly, geom)
+                                  if bpoly is not None else None),
+            "polygons_enu_m": [rings[0].round(decimals).tolist() for rings in polys],
+            "holes_enu_m": [[r.round(decimals).tolist() for r in rings[1:]] for rings in polys],
+            "polygons_deg": [deg(rings[0]) for rings in polys],
+            "holes_deg": [[deg(r) for r in rings[1:]] for rings in polys],
+        })
+    return zones, unavailable
+
+
+def zone_geometry(zone, key="enu_m"):
+    """A zone's polygons (``polygons_<key>`` with ``holes_<key>``) as a shapely MultiPolygon."""
+    holes = zone.get(f"holes_{key}") or [[] for _ in zone[f"polygons_{key}"]]
+    return shapely.MultiPolygon([shapely.Polygon(outer, h)
+                                 for outer, h in zip(zone[f"polygons_{key}"], holes)])
 
 
 def _method(grid, whitening, n_build, n_calibrate):
@@ -433,13 +443,14 @@ def _method(grid, whitening, n_build, n_calibrate):
 
 
 def _no_zones(reason, levels=ZONE_P, confidence=ZONE_CONFIDENCE):
-    return [{"p": p, "confidence": confidence, "available": False, "note": reason}
-            for p in levels]
+    """(zones, unavailable) of a cloud without any zone."""
+    return [], [{"p": p, "confidence": confidence, "note": reason} for p in levels]
 
 
 def zones_from_points(east, north, site_config=None, sample_id=None, bpoly=None,
                       levels=ZONE_P, confidence=ZONE_CONFIDENCE, cells=GRID_CELLS, h=None):
-    """The zones of a cloud held in memory (tests, small callers); returns (zones, method).
+    """The zones of a cloud held in memory (tests, small callers); returns (zones,
+    unavailable, method) as :func:`zone_list` (method None without zones).
 
     ``sample_id`` defaults to 0 .. n-1 (the split's hash); ``h`` fixes the bandwidth in
     whitened units instead of cross-validating it.
@@ -449,12 +460,13 @@ def zones_from_points(east, north, site_config=None, sample_id=None, bpoly=None,
     n = east.size
     sid = np.arange(n) if sample_id is None else np.asarray(sample_id)
     if n < 3:
-        return _no_zones("fewer than 3 landings", levels, confidence), None
+        return (*_no_zones("fewer than 3 landings", levels, confidence), None)
     mean = np.array([east.mean(), north.mean()])
     lam, vec = principal_axes(np.cov(np.vstack([east, north])))
     w = Whitening(mean, lam, vec, n)
     if not w.ok:
-        return _no_zones("the landings lie on a line or at one point", levels, confidence), None
+        return (*_no_zones("the landings lie on a line or at one point", levels, confidence),
+                None)
     u = w.u(east, north)
     half = build_half(sid)
     grid = DensityGrid(float(np.sqrt(np.max(np.sum(u * u, axis=1)))), int(half.sum()), cells)
@@ -462,8 +474,9 @@ def zones_from_points(east, north, site_config=None, sample_id=None, bpoly=None,
     grid.fit(h)
     scores = grid.score(u)
     origin = pad_origin(site_config or {})
-    zl = zone_list(grid, w, scores[~half], scores, origin, bpoly, levels, confidence)
-    return zl, _method(grid, w, half.sum(), (~half).sum())
+    zones, unavailable = zone_list(grid, w, scores[~half], scores, origin, bpoly, levels,
+                                   confidence)
+    return zones, unavailable, _method(grid, w, half.sum(), (~half).sum())
 
 
 def landing_zones(run_dir, moments, d2, site_config, bpoly=None):
@@ -485,19 +498,20 @@ def landing_zones(run_dir, moments, d2, site_config, bpoly=None):
     Returns
     -------
     dict
-        {scenario: {"zones": [...], "zones_method": {...} or None}}.
+        {scenario: {"zones": [...], "zones_unavailable": [...], "zones_method": {...} or
+        None}}.
     """
     out, live = {}, {}
     for s in SCENARIOS:
         mo = moments[f"landing_{s}"]
         if mo.n == 0:
-            out[s] = {"zones": [], "zones_method": None}
+            out[s] = {"zones": [], "zones_unavailable": [], "zones_method": None}
             continue
         lam, vec = principal_axes(mo.cov())
         w = Whitening(mo.mean, lam, vec, mo.n)
         if not w.ok:
-            out[s] = {"zones": _no_zones("the landings lie on a line or at one point"),
-                      "zones_method": None}
+            zones, unavailable = _no_zones("the landings lie on a line or at one point")
+            out[s] = {"zones": zones, "zones_unavailable": unavailable, "zones_method": None}
             continue
         radius = float(np.sqrt(np.max(d2[f"landing_{s}"])))
         live[s] = (w, DensityGrid(radius, mo.n // 2))
@@ -530,6 +544,7 @@ def landing_zones(run_dir, moments, d2, site_config, bpoly=None):
         for s, (w, grid) in live.items():
             calib = np.concatenate(kept[s][0])
             scores = np.concatenate(kept[s][1])
-            out[s] = {"zones": zone_list(grid, w, calib, scores, origin, bpoly),
+            zones, unavailable = zone_list(grid, w, calib, scores, origin, bpoly)
+            out[s] = {"zones": zones, "zones_unavailable": unavailable,
                       "zones_method": _method(grid, w, grid.n, calib.size)}
     return out
