@@ -55,7 +55,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, help="root seed (default: fresh entropy, recorded)")
     r.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     r.add_argument("--chunk-size", type=int, help="rockets per chunk and part file "
-                   "(default 8192); the run's content depends on it")
+                   "(default: N up to 8192, beyond it an even number of equal chunks of at "
+                   "most 8192); the run's content depends on it")
     r.add_argument("--out", default="results", help="parent directory of runs (default "
                    "results/)")
     r.add_argument("--run-id", help="run id (default: UTC time and a config hash)")
@@ -128,7 +129,8 @@ def _parser() -> argparse.ArgumentParser:
     a.add_argument("-n", type=int, help="--run: number of rockets (default 5000)")
     a.add_argument("--seed", type=int, help="--run: root seed")
     a.add_argument("--jobs", type=int, default=1, help="--run: worker processes (default 1)")
-    a.add_argument("--chunk-size", type=int, help="--run: rockets per chunk (default 8192)")
+    a.add_argument("--chunk-size", type=int, help="--run: rockets per chunk (default as "
+                   "for `dispersion run`)")
     a.add_argument("--sampler", help="--run: random (default) | lhs | sobol")
     a.add_argument("--out", default="results", help="--run: parent directory of runs")
     a.add_argument("--run-id", help="--run: run id (default: UTC time and a config hash)")

@@ -756,6 +756,18 @@ def _chunks_to_fly(manifest: dict, samples: Path) -> list[dict]:
     return todo
 
 
+def default_chunk(n):
+    """The default rockets per chunk for N rockets: N itself up to :data:`DEFAULT_CHUNK` (one
+    engine batch); beyond, N cut into an even number of equal chunks of at most that size, so
+    two (or four...) workers get the same work (10,000 rockets: 2 x 5,000, not 8,192 + 1,808).
+    It depends on N alone, never on --jobs or the backend, so a run's content does not."""
+    if n <= DEFAULT_CHUNK:
+        return max(int(n), 1)
+    count = -(-n // DEFAULT_CHUNK)
+    count += count % 2
+    return -(-n // count)
+
+
 def run_sizes(n, chunk_size, sampler, jobs, until_decided=False, what="rockets"):
     """-n, --chunk-size and --sampler with their defaults, checked (with --jobs); ConfigError
     naming the flag. ``until_decided``: room to settle (GO at 1e-3 needs 6,100 rockets),
@@ -764,7 +776,7 @@ def run_sizes(n, chunk_size, sampler, jobs, until_decided=False, what="rockets")
         n = UNTIL_DECIDED_N if n is None else n
         chunk_size = UNTIL_DECIDED_CHUNK if chunk_size is None else chunk_size
     n = DEFAULT_N if n is None else n
-    chunk_size = DEFAULT_CHUNK if chunk_size is None else chunk_size
+    chunk_size = default_chunk(n) if chunk_size is None else chunk_size
     sampler = sampler or "random"
     if n < 1:
         raise ConfigError(f"-n: the number of {what} must be at least 1, got {n}")

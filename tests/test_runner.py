@@ -463,3 +463,20 @@ def test_default_run_ids_started_in_the_same_second_differ_and_sort_by_time():
     for run_id in ids:
         assert re.fullmatch(r"\d{8}T\d{6}\.\d{6}Z-[0-9a-f]{8}", run_id), run_id
         assert rundir.check_run_id(run_id) == run_id
+
+
+def test_the_default_chunk_cuts_a_large_run_into_an_even_number_of_equal_chunks():
+    """Issue 22, item 2: 10,000 rockets make 2 x 5,000 (not 8,192 + 1,808); up to one batch the
+    run is one chunk; the default depends on N only."""
+    assert runner.default_chunk(1) == 1
+    assert runner.default_chunk(5000) == 5000
+    assert runner.default_chunk(runner.DEFAULT_CHUNK) == runner.DEFAULT_CHUNK
+    assert runner.default_chunk(10_000) == 5000
+    assert runner.default_chunk(100_000) == 7143  # 14 chunks
+    for n in (8193, 10_000, 16_385, 30_001, 100_000, 1_000_000):
+        c = runner.default_chunk(n)
+        count = -(-n // c)
+        assert c <= runner.DEFAULT_CHUNK and count % 2 == 0
+        assert count * c - n < count  # equal to within one rocket per chunk
+    assert runner.run_sizes(10_000, None, None, jobs=1)[1] == runner.run_sizes(
+        10_000, None, None, jobs=4)[1] == 5000
