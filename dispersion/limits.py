@@ -192,6 +192,19 @@ def _chunks(n: int, chunk_size: int):
         yield k, min(chunk_size, n - k * chunk_size)
 
 
+def _batches(n: int, chunk_size: int, until_decided: bool):
+    """A cell's chunks as (k, rows, first_id) in engine batches: as many as fit one batch
+    (``flight.MAX_BATCH`` rockets); with ``until_decided`` 1, 2, 4, ... chunks, so that a cell
+    settled early flies little beyond its deciding chunk and a long one flies full batches."""
+    chunks = [(k, rows, k * chunk_size) for k, rows in _chunks(n, chunk_size)]
+    fit = max(1, flight.MAX_BATCH // max(chunk_size, 1))
+    size = 1 if until_decided else fit
+    while chunks:
+        yield chunks[:size]
+        chunks = chunks[size:]
+        size = min(2 * size, fit)
+
+
 def fly_cell(inputs: runner.Inputs, plan: Plan, direction_deg: float, speed_mps: float) -> dict:
     """Fly one cell and return its record (``cells/cell-DDD-SS.json``).
 
@@ -212,24 +225,29 @@ def fly_cell(inputs: runner.Inputs, plan: Plan, direction_deg: float, speed_mps:
     points = {s: [] for s in scenarios}
     n = 0
     decision = None
-    for k, rows in _chunks(plan.n, plan.chunk_size):
-        params, turbulence = runner.draw_chunk(inputs, plan.entropy, k, rows, plan.sampler)
-        res = flight.fly(inputs.vehicle, env, params, turbulence, n=rows)
-        ascent_ok = res.status_names() == "ok"
-        for s in scenarios:
-            east = np.asarray(res.columns[f"landing_{s}_east_m"], dtype=float)
-            north = np.asarray(res.columns[f"landing_{s}_north_m"], dtype=float)
-            ok = res.status_names(s) == "ok"
-            inside = ok & range_boundary.contains(poly, east, north)
-            outside[s] += int(rows - inside.sum())
-            keep = ok & ascent_ok & np.isfinite(east) & np.isfinite(north)
-            points[s].append(np.column_stack([east[keep], north[keep]]))
-        n += rows
-        if plan.until_decided:
-            decision = sequential.decide([outside[s] for s in scenarios], [n] * len(scenarios),
-                                         plan.max_outside, plan.alpha)
-            if decision is not None:
-                break
+    for batch in _batches(plan.n, plan.chunk_size, plan.until_decided):
+        # judged chunk by chunk as before: the chunks of a batch after the deciding one are
+        # flown but not counted, so the cell is the same whatever the batching
+        flown = runner.fly_chunks_together(inputs, plan.entropy, batch, plan.sampler, env,
+                                           with_members=False)
+        for (_, rows, _), (_, res, _) in zip(batch, flown):
+            ascent_ok = res.status_names() == "ok"
+            for s in scenarios:
+                east = np.asarray(res.columns[f"landing_{s}_east_m"], dtype=float)
+                north = np.asarray(res.columns[f"landing_{s}_north_m"], dtype=float)
+                ok = res.status_names(s) == "ok"
+                inside = ok & range_boundary.contains(poly, east, north)
+                outside[s] += int(rows - inside.sum())
+                keep = ok & ascent_ok & np.isfinite(east) & np.isfinite(north)
+                points[s].append(np.column_stack([east[keep], north[keep]]))
+            n += rows
+            if plan.until_decided:
+                decision = sequential.decide([outside[s] for s in scenarios],
+                                             [n] * len(scenarios), plan.max_outside, plan.alpha)
+                if decision is not None:
+                    break
+        if decision is not None:
+            break
     blocks = {}
     for s in scenarios:
         xy = np.concatenate(points[s]) if points[s] else np.zeros((0, 2))

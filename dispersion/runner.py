@@ -316,6 +316,48 @@ def draw_chunk(inputs: Inputs, entropy: int, k: int, n: int, sampler: str):
     return params, turbulence
 
 
+def fly_chunks_together(inputs: Inputs, entropy: int, chunks, sampler: str, env=None,
+                        with_members=True):
+    """Draw several chunks and fly them as one engine batch (fewer, fuller batches: the
+    engine's per-step overhead is shared by more rockets); each rocket flies as it would in
+    its own chunk, so the outputs are the same (``tests/test_flight.py``, a batch flies exactly
+    as each rocket alone).
+
+    Parameters
+    ----------
+    chunks : list of (k, rows, first_id)
+        Chunk index, its rockets and the first rocket's ``sample_id``.
+    env : flight.Environment, optional
+        Instead of ``inputs.env`` (a ``limits`` cell's wind).
+    with_members : bool
+        Draw and fly the rockets' weather members (when the inputs have some); False flies
+        ``env``'s own profile (a ``limits`` cell's uniform wind).
+
+    Returns
+    -------
+    list of (params, result, member)
+        Per chunk in the order given: its drawn inputs, its ``FlightResult`` and its rockets'
+        weather members (None without).
+    """
+    env = inputs.env if env is None else env
+    draws = [draw_chunk(inputs, entropy, k, rows, sampler) for k, rows, _ in chunks]
+    mems = [chunk_members(inputs, entropy, k, first, rows) if with_members else None
+            for k, rows, first in chunks]
+    params = {name: (np.concatenate([np.asarray(d[0][name]) for d in draws])
+                     if np.ndim(draws[0][0][name]) else draws[0][0][name])
+              for name in draws[0][0]}
+    turbulence = (None if draws[0][1] is None else
+                  tuple(np.concatenate([d[1][i] for d in draws]) for i in range(2)))
+    member = None if mems[0] is None else np.concatenate(mems)
+    total = sum(rows for _, rows, _ in chunks)
+    result = flight.fly(inputs.vehicle, env, params, turbulence, n=total, member=member)
+    out, lo = [], 0
+    for (_, rows, _), (p, _), mem in zip(chunks, draws, mems):
+        out.append((p, result.rows(lo, lo + rows), mem))
+        lo += rows
+    return out
+
+
 def column_units(inputs: Inputs) -> dict[str, str]:
     units = {"sample_id": "1", "status": "1"}
     units.update({f"landing_{s}_status": "1" for s in flight.SCENARIOS})

@@ -461,3 +461,31 @@ def test_polar_map_draws_only_the_flown_cells(inputs):
         assert marks, [line.get_ydata() for line in bar.lines]
     finally:
         report.pyplot().close(fig)
+
+
+@pytest.mark.parametrize("until_decided", [True, False])
+def test_a_cell_flown_in_batches_of_chunks_is_the_cell_flown_chunk_by_chunk(
+        site, until_decided, monkeypatch):
+    """Issue 22, item 2: a cell flies several judging chunks in one engine batch (1, 2, 4 ...
+    with --until-decided), judged chunk by chunk, so its record is the one flown a chunk at a
+    time: the same rockets, counts, decision and margins."""
+    inputs = runner.load_inputs(None, site)
+    plan = limits.Plan(5, 700, 100, "random", 0.3, until_decided)
+    batched = limits.fly_cell(inputs, plan, 45.0, 9.0)
+    assert [len(b) for b in limits._batches(700, 100, True)] == [1, 2, 4]
+    monkeypatch.setattr(limits.flight, "MAX_BATCH", 100)  # one chunk per batch, as before
+    assert [len(b) for b in limits._batches(700, 100, until_decided)] == [1] * 7
+    single = limits.fly_cell(inputs, plan, 45.0, 9.0)
+    # counts and decisions exactly; the landings to rounding (vector kernels round the last
+    # bit differently with the batch's length)
+    assert {k: v for k, v in batched.items() if k != "scenarios"} == {
+        k: v for k, v in single.items() if k != "scenarios"}
+    for s, blk in batched["scenarios"].items():
+        for key, value in blk.items():
+            other = single["scenarios"][s][key]
+            if isinstance(value, float):
+                assert value == pytest.approx(other, rel=1e-12, abs=1e-9), (s, key)
+            else:
+                assert value == other, (s, key)
+    if until_decided:
+        assert batched["decision"] is not None and batched["n"] < 700

@@ -82,6 +82,18 @@ class FlightResult:
         codes = self.status if scenario is None else self.landing_status[scenario]
         return np.asarray(STATUS_NAMES, dtype=object)[codes]
 
+    def rows(self, lo: int, hi: int) -> "FlightResult":
+        """The rockets lo .. hi - 1 of a batch (no trajectories): the outputs those rockets
+        have in any batch. ``steps`` and ``cells`` are the batch's shared in proportion to the
+        rockets (the batch does not count them per rocket)."""
+        n = max(self.status.size, 1)
+        share = (hi - lo) / n
+        return FlightResult({k: v[lo:hi] for k, v in self.columns.items()}, self.status[lo:hi],
+                            None, round(self.steps * share),
+                            None if self.landing_status is None else
+                            {s: v[lo:hi] for s, v in self.landing_status.items()},
+                            round(self.cells * share))
+
 
 OUTPUT_COLUMNS = (
     "rail_exit_time_s", "rail_exit_speed_mps", "burnout_time_s", "burnout_altitude_m",
