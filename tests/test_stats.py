@@ -474,3 +474,58 @@ def test_each_scenario_is_counted_over_its_own_ok_descents(tmp_path):
     code, lines = stats.verdict(summary, 0.5)
     assert any("counting the 100 rockets without a landing as outside" in line
                for line in lines), lines
+
+
+def without_zones(summary):
+    """A copy of the summary as written before the zones (no ``zones`` keys); the export and
+    report tests use it too."""
+    out = json.loads(json.dumps(summary))
+    for blk in out["landing"].values():
+        for key in ("zones", "zones_unavailable", "zones_method"):
+            blk.pop(key, None)
+    return out
+
+
+def without_zone(summary, s, p, legacy=False):
+    """A copy of the summary where scenario s has no zone at p: moved to ``zones_unavailable``
+    with a note, or (``legacy``) kept in ``zones`` marked ``available`` False."""
+    out = json.loads(json.dumps(summary))
+    blk = out["landing"][s]
+    z = next(z for z in blk["zones"] if z["p"] == p)
+    note = {"p": p, "confidence": 0.95, "note": "too few landings (test)"}
+    if legacy:
+        blk["zones"][blk["zones"].index(z)] = dict(note, available=False)
+    else:
+        blk["zones"].remove(z)
+        blk["zones_unavailable"] = blk.get("zones_unavailable", []) + [note]
+    return out
+
+
+def test_format_summary_compares_the_99_zone_with_the_99_ellipse(gaussian_run):
+    _, summary, _ = gaussian_run
+    blk = summary["landing"]["main"]
+    z99 = next(z for z in blk["zones"] if z["p"] == 0.99)
+    e99 = next(e for e in blk["ellipses"] if e["p"] == 0.99)
+    ratio = z99["area_m2"] / (math.pi * e99["semi_major_m"] * e99["semi_minor_m"])
+    lines = stats.format_summary(summary).splitlines()
+    main = next(i for i, line in enumerate(lines) if line.startswith("main"))
+    zl = lines[main + 1]  # the scenario's zone line follows its ellipse line
+    assert zl.lstrip().startswith(f"99 % zone {z99['area_m2'] / 1e6:.3f} km^2 in "
+                                  f"{z99['polygon_count']} polygon")
+    assert f"{ratio:.2f} x the 99 % ellipse's" in zl and "95 % confidence" in zl
+    assert 0.7 < ratio < 1.6  # a Gaussian cloud: about the ellipse's size
+    assert sum("99 % zone" in line for line in lines) == len(summary["scenarios"])
+
+
+def test_format_summary_without_zones_or_a_99_zone(gaussian_run, tmp_path):
+    _, summary, _ = gaussian_run
+    text = stats.format_summary(without_zones(summary))  # a summary written before the zones
+    assert "zone" not in text and "p95 ellipse" in text
+    for legacy in (False, True):
+        text = stats.format_summary(without_zone(summary, "main", 0.99, legacy=legacy))
+        assert "99 % zone: none (too few landings (test))" in text
+    # a real run too small for the 99 % zone: its note, not a crash
+    small = stats.summarize(make_run(tmp_path, n=400))
+    assert any(z["p"] == 0.99 for z in small["landing"]["main"]["zones_unavailable"])
+    text = stats.format_summary(small)
+    assert text.count("99 % zone: none (too few landings for a zone holding 99%") == 3

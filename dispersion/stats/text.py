@@ -1,9 +1,63 @@
-"""The summary in words: ``dispersion stats RUN_DIR`` and the lines ``run`` ends with."""
+"""The summary in words: ``dispersion stats RUN_DIR`` and the lines ``run`` ends with; and the
+look-ups of one level's ellipse or zone in a landing block that the report and the exports share."""
+
+import math
 
 from dispersion import members as members_mod
 from dispersion.flight import SCENARIOS
 
-__all__ = ["format_summary"]
+__all__ = ["format_summary", "at_level", "ellipse_area_m2", "zone_levels", "zone_at", "zone_line"]
+
+
+def at_level(entries, p):
+    """The entry of ``entries`` (a landing block's ``ellipses``, ``zones`` or
+    ``zones_unavailable``, possibly None) whose ``p`` is p, or None."""
+    return next((e for e in entries or [] if abs(e.get("p", math.nan) - p) < 1e-9), None)
+
+
+def ellipse_area_m2(blk, p):
+    """Area of the landing block's containment ellipse at p (pi a b) [m^2], or None."""
+    e = at_level(blk.get("ellipses"), p)
+    if e is None or e.get("semi_major_m") is None or e.get("semi_minor_m") is None:
+        return None
+    return math.pi * e["semi_major_m"] * e["semi_minor_m"]
+
+
+def zone_levels(blk):
+    """Every level of a landing block's zones, by p: each zone (``available`` True) and each
+    level without one (from ``zones_unavailable``, or a zone marked ``available`` False:
+    ``available`` False and its ``note``). None for a summary written before the zones."""
+    if "zones" not in blk:
+        return None
+    out = [dict(z, available=z.get("available", True)) for z in blk.get("zones") or []]
+    out += [dict(z, available=False) for z in blk.get("zones_unavailable") or []]
+    return sorted(out, key=lambda z: z.get("p", 0.0))
+
+
+def zone_at(blk, p):
+    """The landing block's zone at p, or None when it has none (or predates the zones)."""
+    z = at_level(blk.get("zones"), p)
+    return z if z is not None and z.get("available", True) else None
+
+
+def zone_line(blk, p=0.99):
+    """The landing block's zone at p against its ellipse at p, in words: "99 % zone 1.95 km^2
+    in 2 polygons, 1.09 x the 99 % ellipse's 1.79 km^2 (...)", or why there is no zone; None
+    for a summary written before the zones."""
+    levels = zone_levels(blk)
+    if levels is None:
+        return None
+    z = at_level(levels, p)
+    pc = f"{100 * p:.0f} %"
+    if z is None or not z["available"]:
+        return f"{pc} zone: none ({(z or {}).get('note') or 'not computed'})"
+    ell = ellipse_area_m2(blk, p)
+    versus = ("" if not ell else f", {z['area_m2'] / ell:.2f} x the {pc} ellipse's "
+              f"{ell / 1e6:.3f} km^2")
+    count = z["polygon_count"]
+    return (f"{pc} zone {z['area_m2'] / 1e6:.3f} km^2 in {count} polygon{'s' if count != 1 else ''}"
+            f"{versus} ({100 * z['containment_in_sample']:.1f} % of this run's landings inside; "
+            f"at least {pc} of future ones with {100 * z['confidence']:.0f} % confidence)")
 
 
 def _f(x, fmt="{:.0f}", none="n/a"):
@@ -34,7 +88,7 @@ def format_summary(summary):
         if not blk.get("n"):
             out.append(f"{s:9s}: no landings ({blk.get('note', 'n/a')})")
             continue
-        e95 = next((e for e in blk["ellipses"] if abs(e["p"] - 0.95) < 1e-9), None)
+        e95 = at_level(blk["ellipses"], 0.95)
         t3 = blk["three_sigma"]
         d = blk["distance_from_pad_m"]
         line = (
@@ -50,6 +104,9 @@ def format_summary(summary):
                 line += f", anytime-valid upper {o['upper_anytime']:.2e}"
             line += ")"
         out.append(line)
+        zl = zone_line(blk)
+        if zl:
+            out.append(f"{'':11s}{zl}")
     if summary.get("wind_members"):
         out.extend(_member_lines(summary["wind_members"]))
     rule = summary.get("until_decided")
