@@ -5,6 +5,13 @@ the three-sigma ellipse of :func:`dispersion.stats.summarize`, converted from th
 to WGS84 with :mod:`dispersion.geo` (flat ground at pad elevation, up = 0). Ellipses are rings of
 72 vertices, closed, counterclockwise (RFC 7946 section 3.1.6 right-hand rule; KML does not mind).
 
+They also hold each scenario's landing zones (:mod:`dispersion.stats.zones`: the highest-density
+regions holding at least p of future landings with 95 % confidence), one multi-polygon per
+level p that has a zone, from the summary's ``polygons_deg`` and ``holes_deg`` ([lat, lon],
+written [lon, lat]): outer rings counterclockwise, holes clockwise (RFC 7946 section 3.1.6). A
+summary written before the zones has none to export; a level without a zone
+(``zones_unavailable``: too few landings) is left out, its note kept in the KML's zones folder.
+
 A zero-size ellipse (every rocket on one point) is written as a Point and a zero-width one
 (collinear cloud) as a LineString along its major axis: a ring of zero area is not a valid polygon.
 Optionally a thinned set of landing points (at most ``max_points`` per scenario, every k-th rocket)
@@ -24,6 +31,8 @@ import shapely
 from shapely.geometry.polygon import orient
 
 from dispersion import geo, rundir, stats
+from dispersion.stats import zones as zones_mod
+from dispersion.stats.text import zone_levels
 
 # One colour per scenario, shared with the report's maps (matplotlib tab10).
 SCENARIO_COLORS = {"main": "#1f77b4", "drogue": "#ff7f0e", "ballistic": "#d62728"}
@@ -33,11 +42,13 @@ SCENARIO_LABELS = {
     "ballistic": "ballistic (no parachute)",
 }
 BOUNDARY_COLOR = "#222222"
+ZONE_COLOR = "#2ca02c"  # the landing zones, in the KML and on the report's maps (tab10 green)
 _N_VERTICES = 72
 _DEGENERATE_M = 0.05  # an axis shorter than this is drawn as zero (coordinates are to ~1 mm)
 _DECIMALS = 8
 
-__all__ = ["write_kml", "write_geojson", "ellipse_features", "SCENARIO_COLORS", "SCENARIO_LABELS"]
+__all__ = ["write_kml", "write_geojson", "ellipse_features", "zone_features", "zone_label",
+           "zone_polygons", "SCENARIO_COLORS", "SCENARIO_LABELS", "ZONE_COLOR"]
 
 
 def _site(run_dir):
@@ -107,6 +118,54 @@ def ellipse_features(summary, site):
     return out
 
 
+def zone_label(s, zone):
+    """A zone's name, e.g. "main 99 % zone (95 % confidence)"."""
+    return f"{s} {100 * zone['p']:.0f} % zone ({100 * zone['confidence']:.0f} % confidence)"
+
+
+def zone_polygons(zone, key="deg"):
+    """A zone's polygons as lists of rings (outer ring first, then its holes), each a closed list
+    of [x, y]: [lon, lat] for ``key`` "deg" (the summary's [lat, lon] swapped), [east, north] [m]
+    for "enu_m"; outer rings counterclockwise, holes clockwise (RFC 7946 section 3.1.6)."""
+    geom = zones_mod.zone_geometry(zone, key)
+    if key == "deg":
+        geom = shapely.transform(geom, lambda c: c[:, ::-1])
+    out = []
+    for poly in shapely.get_parts(geom):
+        poly = orient(poly, sign=1.0)
+        out.append([[[float(x), float(y)] for x, y in ring.coords]
+                    for ring in (poly.exterior, *poly.interiors)])
+    return out
+
+
+def zone_features(summary):
+    """Per scenario, a list of (label, properties, geometry) for its available landing zones
+    (geometry a GeoJSON MultiPolygon of [lon, lat] positions, oriented). Returns dict
+    scenario -> list; [] for a scenario without zones (none available, or a summary written
+    before them)."""
+    out = {}
+    for s in summary.get("scenarios") or []:
+        blk = (summary.get("landing") or {}).get(s) or {}
+        feats = []
+        for z in blk.get("zones") or []:
+            if not z.get("available", True):  # a level without a zone (in an early summary)
+                continue
+            props = {
+                "kind": "zone",
+                "scenario": s,
+                "p": z["p"],
+                "confidence": z["confidence"],
+                "area_m2": z["area_m2"],
+                "containment_in_sample": z["containment_in_sample"],
+                "polygon_count": z.get("polygon_count"),
+                "boundary_margin_m": z.get("boundary_margin_m"),
+            }
+            geom = {"type": "MultiPolygon", "coordinates": zone_polygons(z, "deg")}
+            feats.append((zone_label(s, z), props, geom))
+        out[s] = feats
+    return out
+
+
 def _boundary_ring(site):
     """Closed, counterclockwise [[lon, lat], ...] of the site boundary, or None."""
     bnd = site.get("boundary_deg")
@@ -150,11 +209,18 @@ def _kml_geometry(geom):
             "<LineString><tessellate>1</tessellate>"
             f"<coordinates>{_kml_coords(geom['coordinates'])}</coordinates></LineString>"
         )
-    ring = geom["coordinates"][0]
+    if t == "MultiPolygon":
+        polys = "".join(_kml_geometry({"type": "Polygon", "coordinates": rings})
+                        for rings in geom["coordinates"])
+        return f"<MultiGeometry>{polys}</MultiGeometry>"
+    outer, *holes = geom["coordinates"]
+    inner = "".join(
+        f"<innerBoundaryIs><LinearRing><coordinates>{_kml_coords(r)}</coordinates></LinearRing>"
+        "</innerBoundaryIs>" for r in holes)
     return (
         "<Polygon><tessellate>1</tessellate><outerBoundaryIs><LinearRing>"
-        f"<coordinates>{_kml_coords(ring)}</coordinates>"
-        "</LinearRing></outerBoundaryIs></Polygon>"
+        f"<coordinates>{_kml_coords(outer)}</coordinates>"
+        f"</LinearRing></outerBoundaryIs>{inner}</Polygon>"
     )
 
 
@@ -177,7 +243,9 @@ def write_kml(run_dir, summary=None, path=None, points=True, max_points=500):
     Returns
     -------
     Path of the written file. Layout: Document > pad Placemark, boundary Placemark, one Folder per
-    flown scenario (its ellipses, styled in the scenario's colour, 3-sigma drawn thicker).
+    flown scenario (its ellipses, styled in the scenario's colour, 3-sigma drawn thicker; a
+    "zones" Folder with one Placemark per available landing zone, a MultiGeometry of Polygons
+    with their holes, styled ``zone``; its landing points).
     """
     run_dir = Path(run_dir)
     summary = summary if summary is not None else stats.read_summary(run_dir)
@@ -194,6 +262,9 @@ def write_kml(run_dir, summary=None, path=None, points=True, max_points=500):
         '<Style id="pad"><IconStyle><scale>1.2</scale></IconStyle></Style>',
         f'<Style id="boundary"><LineStyle><color>{_kml_color(BOUNDARY_COLOR)}</color><width>3</width>'
         "</LineStyle><PolyStyle><fill>0</fill></PolyStyle></Style>",
+        f'<Style id="zone"><LineStyle><color>{_kml_color(ZONE_COLOR)}</color><width>2</width>'
+        f"</LineStyle><PolyStyle><color>{_kml_color(ZONE_COLOR, 0x28)}</color><fill>1</fill>"
+        "</PolyStyle></Style>",
     ]
     for s, col in SCENARIO_COLORS.items():
         parts.append(
@@ -221,6 +292,7 @@ def write_kml(run_dir, summary=None, path=None, points=True, max_points=500):
             + "</Placemark>"
         )
     feats = ellipse_features(summary, site)
+    zones = zone_features(summary)
     for s, items in feats.items():
         blk = summary["landing"][s]
         parts.append(f"<Folder><name>{escape(SCENARIO_LABELS.get(s, s))}</name>")
@@ -236,6 +308,7 @@ def write_kml(run_dir, summary=None, path=None, points=True, max_points=500):
                 f"<Placemark><name>{escape(label)}</name><description>{escape(desc)}</description>"
                 f"<styleUrl>#{style}</styleUrl>{_kml_geometry(geom)}</Placemark>"
             )
+        parts += _kml_zones_folder(blk, zones.get(s) or [])
         if points:
             pts = _points(run_dir, summary, s, site, max_points)
             if pts:
@@ -251,12 +324,36 @@ def write_kml(run_dir, summary=None, path=None, points=True, max_points=500):
     return path
 
 
+def _kml_zones_folder(blk, items):
+    """The KML lines of a scenario's "zones" Folder ([] for a summary without zones)."""
+    levels = zone_levels(blk)
+    if levels is None:
+        return []
+    notes = [f"{100 * z['p']:.0f} %: {z.get('note') or 'not available'}"
+             for z in levels if not z["available"]]
+    desc = ("Highest-density regions of the landings: each holds at least its fraction of future "
+            "landings with the stated confidence." + (" No zone at " + "; ".join(notes) if notes
+                                                      else ""))
+    out = ["<Folder><name>zones</name>", f"<description>{escape(desc)}</description>"]
+    for label, props, geom in items:
+        text = (f"area {props['area_m2'] / 1e6:.3f} km² in {props['polygon_count']} polygon(s); "
+                f"holds {100 * props['containment_in_sample']:.2f} % of this run's landings, and "
+                f"at least {100 * props['p']:.0f} % of future landings with "
+                f"{100 * props['confidence']:.0f} % confidence")
+        out.append(f"<Placemark><name>{escape(label)}</name><description>{escape(text)}</description>"
+                   f"<styleUrl>#zone</styleUrl>{_kml_geometry(geom)}</Placemark>")
+    return out + ["</Folder>"]
+
+
 def _description(summary, manifest):
+    zones = any(zone_levels(b or {}) is not None for b in (summary.get("landing") or {}).values())
     return (
         f"run {summary.get('run_id')}, N = {summary.get('samples')}, "
         f"seed entropy {manifest.get('seed_entropy')}, created {manifest.get('created')}. "
         "Containment ellipses hold the stated fraction of simulated landings; the 3-sigma ellipse "
         "(14 CFR 101.29) holds about 98.9 % of a Gaussian cloud."
+        + (" The landing zones (green, in each scenario's zones folder) follow the cloud and hold "
+           "at least their fraction of future landings with 95 % confidence." if zones else "")
     )
 
 
@@ -281,8 +378,11 @@ def write_geojson(run_dir, summary=None, path=None, points=True, max_points=500)
 
     Features (``properties.kind``): ``pad`` (Point), ``boundary`` (Polygon), ``ellipse`` (Polygon;
     properties scenario, p (0.5 ... 0.99 or "three_sigma"), semi_major_m, semi_minor_m,
-    orientation_deg, containment, center_east_m/center_north_m, center_lat_deg/center_lon_deg) and,
-    with ``points``, ``landings`` (MultiPoint). Positions are [longitude, latitude] in WGS84.
+    orientation_deg, containment, center_east_m/center_north_m, center_lat_deg/center_lon_deg),
+    ``zone`` (MultiPolygon, one per available landing zone; properties scenario, p, confidence,
+    area_m2, containment_in_sample, polygon_count, boundary_margin_m (None without a boundary),
+    name) and, with ``points``, ``landings`` (MultiPoint). Positions are [longitude, latitude] in
+    WGS84; polygons' outer rings are counterclockwise, their holes clockwise.
     """
     run_dir = Path(run_dir)
     summary = summary if summary is not None else stats.read_summary(run_dir)
@@ -305,8 +405,9 @@ def write_geojson(run_dir, summary=None, path=None, points=True, max_points=500)
                 "geometry": {"type": "Polygon", "coordinates": [ring]},
             }
         )
+    zones = zone_features(summary)
     for s, items in ellipse_features(summary, site).items():
-        for label, props, geom in items:
+        for label, props, geom in items + (zones.get(s) or []):
             features.append({"type": "Feature", "properties": dict(props, name=label), "geometry": geom})
         if points:
             pts = _points(run_dir, summary, s, site, max_points)
