@@ -15,9 +15,11 @@ from pathlib import Path
 import matplotlib.image
 import numpy as np
 import pytest
+from test_stats import without_zone, without_zones
 
+from dispersion import export, report, stats
 from dispersion import motor as _motor
-from dispersion import report, stats
+from dispersion.report.page import ZONES_VS_ELLIPSE
 
 from conftest_post import make_run
 
@@ -526,3 +528,66 @@ def test_failed_rockets_are_said_to_count_as_outside(tmp_path):
     assert ("4 rockets without an ok ascent are left out of the statistics but counted as landing "
             "outside the range in the go / no-go verdict") in text
     assert "counting the 4 rockets without a landing as outside" in text  # the verdict's own line
+
+
+# ------------------------------------------------------------------------------ landing zones
+
+_ZONE_HEAD = "zone: holds at least this share of future landings"
+
+
+def _zone_table(text, s):
+    """The zone table of scenario s's section: its rows as lists of cell texts."""
+    label = export.SCENARIO_LABELS[s]
+    sec = text[text.index(f"Landing: {label}"):]
+    sec = sec[:sec.index("</section>")]
+    table = sec[sec.index(_ZONE_HEAD):]
+    table = table[:table.index("</table>")]
+    return [re.findall(r"<td[^>]*>(.*?)</td>", row) for row in table.split("<tr>")[1:]]
+
+
+def test_zones_table_margin_and_sentence(full_report):
+    run, text = full_report
+    summary = json.loads((run / "summary.json").read_text())
+    assert "14 CFR 101.29" in ZONES_VS_ELLIPSE and "95 % confidence" in ZONES_VS_ELLIPSE
+    # the sentence is in the landing-zones section, before the first scenario
+    at = text.index(ZONES_VS_ELLIPSE)
+    assert text.index("<h2>Landing zones</h2>") < at < text.index("fig-landing_main")
+    assert text.count(_ZONE_HEAD) == 3
+    assert text.count("<th>99 % zone</th>") == 3
+    assert text.count("green shaded areas are the landing zones") == 3
+    for s in ("main", "drogue", "ballistic"):
+        blk = summary["landing"][s]
+        rows = _zone_table(text, s)
+        assert [r[0] for r in rows] == ["50 %", "90 %", "95 %", "99 %"]
+        for row, z in zip(rows, blk["zones"]):
+            e = next(e for e in blk["ellipses"] if e["p"] == z["p"])
+            assert row == ["%.0f %%" % (100 * z["p"]), "95 %", f"{z['area_m2'] / 1e6:,.3f}",
+                           f"{np.pi * e['semi_major_m'] * e['semi_minor_m'] / 1e6:,.3f}",
+                           f"{100 * z['containment_in_sample']:.2f} %", str(z["polygon_count"])]
+        z99 = next(z for z in blk["zones"] if z["p"] == 0.99)
+        m = blk["boundary_margin_m"]
+        cells = f"<td>{m['ellipse_99']:,.0f}</td><td>{m['three_sigma']:,.0f}</td><td>{z99['boundary_margin_m']:,.0f}</td>"
+        assert cells in text
+    # the maps draw the zones: green pixels in the close-up
+    png = matplotlib.image.imread(run / "figures" / "landing_main.png")[..., :3]
+    green = (png[..., 1] > png[..., 0] + 0.08) & (png[..., 1] > png[..., 2] + 0.08)
+    assert green.mean() > 0.005
+
+
+def test_report_without_zones_or_a_99_zone(tmp_path):
+    run = make_run(tmp_path, n=400)  # about 200 calibrate: no 99 % zone (299 needed)
+    summary = stats.write_summary(run)
+    text = report.write_report(run, summary).read_text()
+    for s in ("main", "drogue", "ballistic"):
+        rows = _zone_table(text, s)
+        assert rows[-1][0] == "99 %" and rows[-1][2].startswith("no zone: too few landings for a zone holding 99%")
+        assert "no zone: " not in "".join(rows[0])
+    assert text.count("<td>no zone (see below)</td>") == 3
+    # an old summary (no zones) and a zone marked unavailable in the zones list: no crash
+    old = report.write_report(run, without_zones(summary), exports=False).read_text()
+    assert old.count("Landing zones: not recorded for this run") == 3 and _ZONE_HEAD not in old
+    assert "green shaded areas" not in old and old.count("<td>not recorded</td>") == 3
+    assert ZONES_VS_ELLIPSE not in old
+    legacy = without_zone(summary, "main", 0.5, legacy=True)
+    text = report.write_report(run, legacy).read_text()
+    assert _zone_table(text, "main")[0][2] == "no zone: too few landings (test)"

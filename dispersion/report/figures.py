@@ -21,6 +21,7 @@ __all__ = ["pyplot", "png_bytes", "render_figures", "apogee_figure", "map_figure
 MAP_POINTS = 2000  # scatter points drawn per map (every k-th rocket), keeps rendering fast
 _MEMBER_COLOR = "#6a1b9a"  # the weather members' mean landing points and their ellipse
 _ELLIPSE_STYLE = {0.5: (":", 1.2), 0.9: ("-.", 1.2), 0.95: ("--", 1.4), 0.99: ("-", 1.6)}
+_ZONE_ALPHA = 0.10  # the fill of each landing zone: nested, they darken towards the densest part
 
 # The matplotlib artists the figures build (Line2D, Patch, AnchoredSizeBar): set by pyplot().
 _mpl = types.SimpleNamespace()
@@ -39,10 +40,12 @@ def pyplot():
     # delayed: as matplotlib above
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
+    from matplotlib.patches import Patch, PathPatch
+    from matplotlib.path import Path as MplPath
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
     _mpl.Line2D, _mpl.Patch, _mpl.AnchoredSizeBar = Line2D, Patch, AnchoredSizeBar
+    _mpl.PathPatch, _mpl.Path = PathPatch, MplPath
     return plt
 
 
@@ -90,6 +93,53 @@ def _outline(ell, n=120):
                                  ell["semi_minor_m"], ell["orientation_deg"], n=n)
 
 
+def _zones(blk):
+    """The landing block's zones, by p (none for a summary written before them)."""
+    zones = [z for z in blk.get("zones") or [] if z.get("available", True)]
+    return sorted(zones, key=lambda z: z["p"])
+
+
+def _zone_path(zone):
+    """One zone's polygons (holes included, wound against their outer ring) as a matplotlib
+    Path in metres east and north of the pad, or None."""
+    verts, codes = [], []
+    for rings in export.zone_polygons(zone, "enu_m"):
+        for ring in rings:
+            if len(ring) < 4:
+                continue
+            verts.append(np.asarray(ring, dtype=float))
+            codes.append(np.r_[_mpl.Path.MOVETO, np.full(len(ring) - 2, _mpl.Path.LINETO),
+                               _mpl.Path.CLOSEPOLY])
+    if not verts:
+        return None
+    return _mpl.Path(np.concatenate(verts), np.concatenate(codes).astype(np.uint8))
+
+
+def _zone_extent(blk):
+    """East and north of the outline of the widest zone (empty without zones)."""
+    zones = _zones(blk)
+    rings = [np.asarray(r, float).reshape(-1, 2) for r in zones[-1]["polygons_enu_m"]] if zones else []
+    if not rings:
+        return np.zeros(0), np.zeros(0)
+    pts = np.concatenate(rings)
+    return pts[:, 0], pts[:, 1]
+
+
+def _draw_zones(ax, blk):
+    """The landing zones, lightly filled in :data:`dispersion.export.ZONE_COLOR` (each level on
+    top of the wider ones, so the densest part is darkest) with a thin outline, the 99 % one
+    thicker; holes are left open."""
+    for z in _zones(blk):
+        path = _zone_path(z)
+        if path is None:
+            continue
+        wide = abs(z["p"] - 0.99) < 1e-9
+        ax.add_patch(_mpl.PathPatch(path, facecolor=export.ZONE_COLOR, alpha=_ZONE_ALPHA, lw=0,
+                                    zorder=2.5))
+        ax.add_patch(_mpl.PathPatch(path, facecolor="none", edgecolor=export.ZONE_COLOR,
+                                    lw=1.5 if wide else 0.7, zorder=3.5))
+
+
 def _square_limits(xs, ys, margin=0.08, min_half=50.0):
     xs, ys = np.asarray(xs, float), np.asarray(ys, float)
     x0, x1, y0, y1 = xs.min(), xs.max(), ys.min(), ys.max()
@@ -135,6 +185,7 @@ def _draw_map(ax, blk, pts, bnd, color, xlim, ylim, title, members=None):
         ls, lw = _ELLIPSE_STYLE.get(ell["p"], ("-", 1.2))
         e, n = _outline(ell)
         ax.plot(e, n, color=color, ls=ls, lw=lw, zorder=4)
+    _draw_zones(ax, blk)
     e, n = _outline(blk["three_sigma"])
     ax.plot(e, n, color="black", lw=2.0, zorder=5)
     ax.plot(blk["center_east_m"], blk["center_north_m"], marker="X", ms=9, color="black", mec="white", zorder=6, ls="none")
@@ -182,10 +233,12 @@ def _draw_member_means(ax, members):
 
 
 def map_figure(s, blk, pts, bnd, members=None):
-    """Scenario ``s``'s landing map: the whole range (left) and a close-up on the ellipses (right).
+    """Scenario ``s``'s landing map: the whole range (left) and a close-up on the ellipses and
+    zones (right).
 
     ``blk`` is ``summary["landing"][s]``, ``pts`` the (east, north) landing points drawn, ``bnd`` the
-    boundary in ENU or None; ``members`` (member runs) adds the members' mean landing points.
+    boundary in ENU or None; ``members`` (member runs) adds the members' mean landing points. The
+    block's available landing zones (``zones``) are drawn shaded under the ellipses.
     """
     plt = pyplot()
     color = export.SCENARIO_COLORS.get(s, "#555555")
@@ -193,9 +246,11 @@ def map_figure(s, blk, pts, bnd, members=None):
     e99 = blk["ellipses"][-1]
     o3, o99 = _outline(t3), _outline(e99)
     me, mn, _ = _member_means(members or {})
-    # close-up: the 99 % and 3-sigma ellipses, the members' means (and the pad when it is near them)
-    xs = np.concatenate([o3[0], o99[0], [blk["center_east_m"]], me])
-    ys = np.concatenate([o3[1], o99[1], [blk["center_north_m"]], mn])
+    ze, zn = _zone_extent(blk)
+    # close-up: the 99 % and 3-sigma ellipses, the widest zone, the members' means (and the pad
+    # when it is near them)
+    xs = np.concatenate([o3[0], o99[0], [blk["center_east_m"]], me, ze])
+    ys = np.concatenate([o3[1], o99[1], [blk["center_north_m"]], mn, zn])
     xl, yl = _square_limits(xs, ys, margin=0.25)
     half = (xl[1] - xl[0]) / 2
     if math.hypot(blk["center_east_m"], blk["center_north_m"]) < 2.5 * half:
@@ -210,11 +265,17 @@ def map_figure(s, blk, pts, bnd, members=None):
     fig, axes = plt.subplots(1, 2, figsize=(11, 5.8))
     _draw_map(axes[0], blk, pts, bnd, color, rxl, ryl, "Range view" + (" (boundary in black)" if bnd is not None else ""),
               members)
-    _draw_map(axes[1], blk, pts, bnd, color, xl, yl, "Close-up on the ellipses", members)
+    zones = _zones(blk)
+    _draw_map(axes[1], blk, pts, bnd, color, xl, yl,
+              "Close-up on the ellipses" + (" and zones" if zones else ""), members)
     handles = [
         _mpl.Line2D([], [], ls="none", marker="o", ms=4, color=color, alpha=0.6, label=f"landings ({pts[0].size:,} of {blk['n']:,} shown)"),
         *[_mpl.Line2D([], [], color=color, ls=_ELLIPSE_STYLE[p][0], lw=_ELLIPSE_STYLE[p][1], label=f"{int(p * 100)} % containment") for p in (0.5, 0.9, 0.95, 0.99)],
         _mpl.Line2D([], [], color="black", lw=2.0, label="3-sigma ellipse"),
+        *([_mpl.Patch(facecolor=export.ZONE_COLOR, alpha=2 * _ZONE_ALPHA, edgecolor=export.ZONE_COLOR,
+                      label="landing zones " + ", ".join(f"{100 * z['p']:.0f}" for z in zones)
+                      + f" %\n(of future landings, {100 * zones[0]['confidence']:.0f} % confidence)")]
+          if zones else []),
         _mpl.Line2D([], [], ls="none", marker="X", ms=8, color="black", label="mean landing point"),
         _mpl.Line2D([], [], ls="none", marker="^", ms=8, color="#111111", label="pad"),
     ]

@@ -3,8 +3,10 @@
 from dispersion import export, stats
 from dispersion.flight import SCENARIOS
 from dispersion.report.text import NOT_RECORDED, escape, img, num
+from dispersion.stats.text import ellipse_area_m2, zone_at, zone_levels
 
-__all__ = ["verdict_html", "demonstration_inputs", "scenario_html", "ellipse_table", "sensitivity_html"]
+__all__ = ["verdict_html", "demonstration_inputs", "scenario_html", "ellipse_table", "zone_table",
+           "sensitivity_html"]
 
 # what of the embedded demonstration inputs is ours, not a real rocket's or range's
 _DEMO_PARTS = {"rocket": ("parachutes", "dry mass"), "site": ("range boundary", "wind")}
@@ -85,8 +87,55 @@ def ellipse_table(blk, with_latlon=True):
     return f"<table>{head}{''.join(rows)}</table>"
 
 
+def _pct_of(fraction):
+    return f"{100 * fraction:.0f} %"
+
+
+def zone_table(blk):
+    """The landing zones of a landing block as a table: each level's confidence, area (and the
+    area of the ellipse of the same fraction), the fraction of this run's landings inside and
+    the number of separate areas; a level without a zone says why. A summary written before the
+    zones gives one "not recorded" line."""
+    levels = zone_levels(blk)
+    if levels is None:
+        return f"<p>Landing zones: {NOT_RECORDED}.</p>"
+    if not levels:
+        return "<p>Landing zones: none (no landings to build them from).</p>"
+    head = ("<tr><th class='l'>zone: holds at least this share of future landings</th>"
+            "<th>with confidence</th><th>area [km&sup2;]</th>"
+            "<th>area of the ellipse of the same share [km&sup2;]</th>"
+            "<th>share of this run's landings inside</th><th>separate areas</th></tr>")
+    rows = []
+    for z in levels:
+        cells = f"<td class='l'>{_pct_of(z['p'])}</td><td>{_pct_of(z['confidence'])}</td>"
+        if not z["available"]:
+            rows.append(f"<tr>{cells}<td class='l' colspan='4'>no zone: "
+                        f"{escape(z.get('note') or 'not available')}</td></tr>")
+            continue
+        ell = ellipse_area_m2(blk, z["p"])
+        rows.append(f"<tr>{cells}<td>{z['area_m2'] / 1e6:,.3f}</td>"
+                    f"<td>{num(None if ell is None else ell / 1e6, '{:,.3f}')}</td>"
+                    f"<td>{100 * z['containment_in_sample']:.2f} %</td>"
+                    f"<td>{num(z.get('polygon_count'))}</td></tr>")
+    return f"<table>{head}{''.join(rows)}</table>"
+
+
+def _map_caption(blk):
+    """The landing map's caption: what is drawn."""
+    zones = [z for z in zone_levels(blk) or [] if z["available"]]
+    drawn = ("; green shaded areas are the landing zones ("
+             + ", ".join(_pct_of(z["p"]) for z in zones)
+             + ", darker towards the middle, the 99 % outline thicker), each holding at least its "
+             "share of future landings with 95 % confidence" if zones else "")
+    return ("Left: the whole range; right: close-up. Points are simulated landings (every k-th rocket "
+            "when there are many); coloured lines are the containment ellipses, black the 3-sigma "
+            f"ellipse{drawn}; X the mean landing point, triangle the pad. Axes in metres east and "
+            "north of the pad, equal scale.")
+
+
 def scenario_html(s, blk, figs, max_outside, has_boundary=True):
-    """One scenario's section: its map, distances, outside-range count, boundary margin and ellipses."""
+    """One scenario's section: its map, distances, outside-range count, boundary margin, ellipses
+    and landing zones."""
     label = export.SCENARIO_LABELS.get(s, s)
     out = [f'<section class="scenario"><h3 class="scenario-head">Landing: {escape(label)}</h3>']
     if not blk.get("n"):
@@ -101,10 +150,8 @@ def scenario_html(s, blk, figs, max_outside, has_boundary=True):
     png = figs.get(f"landing_{s}")
     if png is not None:
         out.append(
-            f"<figure>{img(f'landing_{s}', png, f'map of {label} landings')}<figcaption>Left: the whole range; right: close-up. "
-            "Points are simulated landings (every k-th rocket when there are many); coloured lines are the containment "
-            "ellipses, black the 3-sigma ellipse, X the mean landing point, triangle the pad. Axes in metres east and "
-            "north of the pad, equal scale.</figcaption></figure>"
+            f"<figure>{img(f'landing_{s}', png, f'map of {label} landings')}"
+            f"<figcaption>{_map_caption(blk)}</figcaption></figure>"
         )
     d = blk["distance_from_pad_m"]
     o = blk.get("outside_range")
@@ -143,28 +190,32 @@ def scenario_html(s, blk, figs, max_outside, has_boundary=True):
     out.append("</div></div>")
     out.append(_margin_html(blk, has_boundary))
     out.append(ellipse_table(blk))
+    out.append(zone_table(blk))
     out.append("</section>")
     return "".join(out)
 
 
 def _margin_html(blk, has_boundary):
-    """The smallest distance from the 99 % and 3-sigma ellipses to the range boundary."""
+    """The smallest distance from the 99 % and 3-sigma ellipses and the 99 % zone to the range
+    boundary."""
     if not has_boundary:
         return ""
     m = blk.get("boundary_margin_m")
     if not isinstance(m, dict):
         return f"<p>Distance from the ellipses to the range boundary: {NOT_RECORDED}.</p>"
     cells = []
-    for key in ("ellipse_99", "three_sigma"):
-        v = m.get(key)
+    z99 = zone_at(blk, 0.99) or {}
+    no_zone = ("not recorded" if "zones" not in blk else "n/a" if z99 else "no zone (see below)")
+    for v, none in ((m.get("ellipse_99"), "n/a"), (m.get("three_sigma"), "n/a"),
+                    (z99.get("boundary_margin_m"), no_zone)):
         if not isinstance(v, (int, float)) or isinstance(v, bool):
-            cells.append("<td>n/a</td>")
+            cells.append(f"<td>{none}</td>")
         elif v < 0:
             cells.append(f"<td class='cross'>{v:,.0f} CROSSES THE BOUNDARY</td>")
         else:
             cells.append(f"<td>{v:,.0f}</td>")
     return ("<table><tr><th class='l'>smallest distance to the range boundary [m]</th><th>99 % ellipse</th>"
-            f"<th>3-sigma ellipse</th></tr><tr><td class='l'>positive: wholly inside, by this much at the closest; negative: it crosses, reaching this far outside</td>{''.join(cells)}</tr></table>")
+            f"<th>3-sigma ellipse</th><th>99 % zone</th></tr><tr><td class='l'>positive: wholly inside, by this much at the closest; negative: it crosses, reaching this far outside</td>{''.join(cells)}</tr></table>")
 
 
 def sensitivity_html(summary):
