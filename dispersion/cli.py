@@ -151,7 +151,8 @@ def _parser() -> argparse.ArgumentParser:
                     "(default: fresh entropy, recorded)")
     lm.add_argument("--jobs", type=int, default=1, help="worker processes over the cells "
                     "(default 1; results do not depend on it)")
-    lm.add_argument("--chunk-size", type=int, help="rockets per chunk (default 8192); with "
+    lm.add_argument("--chunk-size", type=int, help="rockets per chunk (default as for "
+                    "`dispersion run`); with "
                     "--until-decided a cell is judged after each chunk")
     lm.add_argument("--sampler", help="random (default) | lhs | sobol")
     lm.add_argument("--out", default="results", help="parent directory of runs (default "

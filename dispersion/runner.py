@@ -394,38 +394,54 @@ def chunk_table(inputs: Inputs, run_id: str, first_id: int, params, result,
 
 def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n: int,
               first_id: int, sampler: str) -> dict:
-    """Draw, fly and write chunk k; return a few figures for the manifest (worker side).
+    """Draw, fly and write chunk k (n rockets from ``first_id``); :func:`run_chunks` of one."""
+    return run_chunks(inputs, run_dir, run_id, entropy, [(k, n, first_id)], sampler)[0]
 
-    Each call is one attempt: it drops an attempt marker first (:func:`attempts`), and writes
-    through a temporary file of its own, so that two attempts of one chunk (a Dask task re-run
-    after its worker was lost, while the first still finishes) never share a half-written file;
-    both write the same bytes, and ``os.replace`` is atomic, so the part is whole either way.
+
+def run_chunks(inputs: Inputs, run_dir: str, run_id: str, entropy: int, chunks,
+               sampler: str) -> list[dict]:
+    """Draw chunks [(k, n, first_id), ...], fly them as one engine batch
+    (:func:`fly_chunks_together`) and write each one's part; return per chunk a few figures
+    for the manifest (worker side).
+
+    Each call is one attempt: it drops an attempt marker per chunk first (:func:`attempts`),
+    and writes through temporary files of its own, so that two attempts of one chunk (a Dask
+    task re-run after its worker was lost, while the first still finishes) never share a
+    half-written file; both write the same bytes, and ``os.replace`` is atomic, so the part is
+    whole either way. A chunk's part is the same whichever chunks it flew beside.
     """
     t0 = time.perf_counter()
     samples = Path(run_dir) / "samples"
     attempt = f"{os.getpid()}-{uuid.uuid4().hex}"
-    (samples / f"{ATTEMPT}{k:05d}-{attempt}").touch()
-    params, turbulence = draw_chunk(inputs, entropy, k, n, sampler)
-    member = chunk_members(inputs, entropy, k, first_id, n)
-    result = flight.fly(inputs.vehicle, inputs.env, params, turbulence, n=n, member=member)
-    table = chunk_table(inputs, run_id, first_id, params, result, member)
-    # Serialised in memory (a part is a few MB) so that the hash is of exactly the bytes written.
-    buf = pa.BufferOutputStream()
-    pq.write_table(table, buf, compression="zstd")
-    data = buf.getvalue()
-    final = samples / PART.format(k)
-    tmp = samples / f".{final.name}.{attempt}.tmp"
-    try:
-        rundir.write_part(tmp, data)
-        os.replace(tmp, final)
-    except BaseException:
-        tmp.unlink(missing_ok=True)  # disk full or interrupted: no half-written part is left
-        raise
-    counts = {name: int(c) for name, c in
-              zip(*np.unique(result.status_names().astype(str), return_counts=True))}
-    return {"index": k, "rows": n, "file": final.name, "sha256": hashlib.sha256(data).hexdigest(),
-            "status_counts": counts, "rocket_steps": int(result.steps),
-            "seconds": time.perf_counter() - t0}
+    for k, _, _ in chunks:
+        (samples / f"{ATTEMPT}{k:05d}-{attempt}").touch()
+    flown = fly_chunks_together(inputs, entropy, chunks, sampler)
+    infos = []
+    for (k, n, first_id), (params, result, member) in zip(chunks, flown):
+        table = chunk_table(inputs, run_id, first_id, params, result, member)
+        # Serialised in memory (a part is a few MB) so that the hash is of exactly the bytes
+        # written.
+        buf = pa.BufferOutputStream()
+        pq.write_table(table, buf, compression="zstd")
+        data = buf.getvalue()
+        final = samples / PART.format(k)
+        tmp = samples / f".{final.name}.{attempt}.tmp"
+        try:
+            rundir.write_part(tmp, data)
+            os.replace(tmp, final)
+        except BaseException:
+            tmp.unlink(missing_ok=True)  # disk full or interrupted: no half-written part is left
+            raise
+        counts = {name: int(c) for name, c in
+                  zip(*np.unique(result.status_names().astype(str), return_counts=True))}
+        infos.append({"index": k, "rows": n, "file": final.name,
+                      "sha256": hashlib.sha256(data).hexdigest(), "status_counts": counts,
+                      "rocket_steps": int(result.steps)})
+    total = max(sum(n for _, n, _ in chunks), 1)
+    seconds = time.perf_counter() - t0
+    for info in infos:  # a batch's time, shared by its chunks in proportion to their rockets
+        info["seconds"] = seconds * info["rows"] / total
+    return infos
 
 
 # ---------------------------------------------------------------------------------------------
@@ -883,24 +899,46 @@ def _prefix_decision(inputs: Inputs, samples: Path, manifest: dict):
     return None, None
 
 
+def decision_groups(chunks, chunk_size):
+    """The chunk records of an ``--until-decided`` run cut into engine batches by index: the
+    first chunk alone, then 2, 4, 8 ... consecutive ones, at most ``flight.MAX_BATCH`` rockets
+    (8 chunks of 1000). Fixed by the indices alone, so a chunk always flies beside the same
+    ones: a batch's vector kernels round the last bit of a rocket's outputs differently with the
+    batch's make-up (about 1e-12 m on a landing), never its status or count."""
+    ordered = sorted(chunks, key=lambda c: c["index"])
+    fit = max(1, flight.MAX_BATCH // max(chunk_size, 1))
+    groups, size = [], 1
+    while ordered:
+        groups.append(ordered[:size])
+        ordered = ordered[size:]
+        size = min(2 * size, fit)
+    return groups
+
+
 def _fly_until_decided(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs,
                        backend, scheduler, manifest, manifest_path, bar, t0, wall_before):
-    """``run --until-decided``: fly the pending chunks in waves of ``jobs``, in index order,
-    until a prefix of done chunks settles go / no-go (sequential.decide) or none is left. The
-    chunks after the deciding one are dropped (their parts deleted), so that the run's content
-    is the same for any --jobs and backend. Returns the retried chunks."""
+    """``run --until-decided``: fly the pending chunks in waves of ``jobs`` tasks, in index
+    order, until a prefix of done chunks settles go / no-go (sequential.decide) or none is left.
+    A task flies one of :func:`decision_groups` (1, then 2, 4, ... judging chunks) as one
+    engine batch, so a run settled early flies little past it and a long one flies full
+    batches. The groups are fixed by the chunks' indices, and a resumed group is flown whole
+    again, so the run's content is the same for any --jobs, backend and interruption. The
+    chunks after the deciding one are dropped (their parts deleted). Returns the retried
+    chunks."""
     samples = Path(run_dir) / "samples"
     rule = manifest["until_decided"]
-    pending = sorted(todo, key=lambda c: c["index"])
+    todo_index = {c["index"] for c in todo}
+    pending = [g for g in decision_groups(manifest["chunks"], chunk_size)
+               if any(c["index"] in todo_index for c in g)]
     retried = []
     while True:
         last, decision = _prefix_decision(inputs, samples, manifest)
         if decision is not None or not pending:
             break
         wave, pending = pending[:max(1, jobs)], pending[max(1, jobs):]
-        retried += _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, wave,
-                               jobs, backend, scheduler, manifest, manifest_path, bar, t0,
-                               wall_before)
+        retried += _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size,
+                               [c for g in wave for c in g], jobs, backend, scheduler, manifest,
+                               manifest_path, bar, t0, wall_before, groups=wave)
     if decision is not None:
         dropped = [c for c in manifest["chunks"] if c["index"] > last]
         for chunk in dropped:
@@ -920,48 +958,56 @@ def _fly_until_decided(inputs, run_dir, run_id, entropy, sampler, chunk_size, to
 
 
 def _fly_chunks(inputs, run_dir, run_id, entropy, sampler, chunk_size, todo, jobs, backend,
-                scheduler, manifest, manifest_path, bar, t0, wall_before):
+                scheduler, manifest, manifest_path, bar, t0, wall_before, groups=None):
     """Fly the chunks of ``todo``, recording each in the manifest as it lands; return the indices
-    of the chunks that were started more than once (:func:`_note_retries`)."""
+    of the chunks that were started more than once (:func:`_note_retries`).
+
+    ``groups`` (lists of ``todo``'s chunk records) are flown one engine batch each
+    (:func:`run_chunks`); by default every chunk is its own. A chunk of a group may be done
+    already: it is flown again with the group, to the same bytes."""
     samples = Path(run_dir) / "samples"
     rundir.clear_attempts(samples)  # markers of a session that was killed count for nothing
     by_index = {c["index"]: c for c in manifest["chunks"]}
+    groups = [[c] for c in todo] if groups is None else groups
     # absolute: a worker of a remote Dask cluster (--scheduler) has a working directory of its own
     where = str(Path(run_dir).resolve())
 
-    def calls(chunks):
-        return (joblib.delayed(run_chunk)(inputs, where, run_id, entropy, c["index"],
-                                          c["rows"], c["index"] * chunk_size, sampler)
-                for c in chunks)
+    def calls(pending):
+        return (joblib.delayed(run_chunks)(
+            inputs, where, run_id, entropy,
+            [(c["index"], c["rows"], c["index"] * chunk_size) for c in group], sampler)
+            for group in pending)
 
-    def record(info):
-        chunk = by_index[info["index"]]
-        chunk.update(status="done", sha256=info["sha256"],
-                     status_counts=info["status_counts"], rocket_steps=info["rocket_steps"],
-                     seconds=round(info["seconds"], 3))
+    def record(infos):
+        for info in infos:
+            chunk = by_index[info["index"]]
+            if chunk.get("status") != "done":
+                bar.update(info["rows"])
+            chunk.update(status="done", sha256=info["sha256"],
+                         status_counts=info["status_counts"],
+                         rocket_steps=info["rocket_steps"], seconds=round(info["seconds"], 3))
         manifest["wall_time_s"] = wall_before + time.perf_counter() - t0
         rundir.write_json(manifest_path, manifest)
-        bar.update(info["rows"])
 
     try:
-        if backend == "loky" and (jobs == 1 or len(todo) == 1):
-            # in-process: no worker start-up, and the same code path as a worker (one chunk
+        if backend == "loky" and (jobs == 1 or len(groups) == 1):
+            # in-process: no worker start-up, and the same code path as a worker (one task
             # keeps one worker busy whatever --jobs says)
-            for call in calls(todo):
+            for call in calls(groups):
                 func, args, kwargs = call
                 record(func(*args, **kwargs))
         else:
-            _fly_in_workers(calls, todo, record, inputs, jobs, backend, scheduler)
+            _fly_in_workers(calls, groups, record, inputs, jobs, backend, scheduler)
     except BaseException:
         for marker in samples.glob(f"{ATTEMPT}*"):  # the next session starts its own count
             marker.unlink(missing_ok=True)
         raise
-    return _note_retries(samples, todo)
+    return _note_retries(samples, [c for group in groups for c in group])
 
 
-def _fly_in_workers(calls, todo, record, inputs, jobs, backend, scheduler):
-    """Fly the chunks of ``todo`` with joblib (loky or Dask), calling ``record`` as each lands."""
-    pending = list(todo)
+def _fly_in_workers(calls, groups, record, inputs, jobs, backend, scheduler):
+    """Fly the chunk groups with joblib (loky or Dask), calling ``record`` as each lands."""
+    pending = list(groups)
     for round_ in range(1, LOST_RESULT_ROUNDS + 1):
         context, client = parallel(jobs, backend, scheduler, shared=[inputs])
         try:
@@ -969,17 +1015,18 @@ def _fly_in_workers(calls, todo, record, inputs, jobs, backend, scheduler):
                 # joblib says so when a stop cancels the chunks in flight; they are flown on resume
                 warnings.filterwarnings("ignore", message=r"\d+ tasks which were still being "
                                         r"processed by the workers have been cancelled")
-                for info in joblib.Parallel(n_jobs=jobs,
-                                            return_as="generator_unordered")(calls(pending)):
-                    record(info)
+                for infos in joblib.Parallel(n_jobs=jobs,
+                                             return_as="generator_unordered")(calls(pending)):
+                    record(infos)
         except BaseException as exc:
             if client is not None:
                 _close_quietly(client)
-            pending = [c for c in pending if c["status"] != "done"]
+            pending = [g for g in pending if any(c["status"] != "done" for c in g)]
+            n_left = sum(c["status"] != "done" for g in pending for c in g)
             if not (_lost_result(exc, backend) and pending and round_ < LOST_RESULT_ROUNDS):
                 raise
             print(f"dispersion: note: a chunk's result was lost with its Dask worker "
-                  f"({type(exc).__name__}); flying the {len(pending)} chunk(s) not yet recorded "
+                  f"({type(exc).__name__}); flying the {n_left} chunk(s) not yet recorded "
                   f"again", file=sys.stderr)
             continue
         if client is not None:

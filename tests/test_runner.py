@@ -298,13 +298,13 @@ def test_workers_get_an_absolute_run_directory(tmp_path, monkeypatch):
     """A worker of a remote Dask cluster has its own working directory: a relative --out must
     reach it resolved, or parts land (or fail to land) under the worker's directory."""
     seen = []
-    real = runner.run_chunk
+    real = runner.run_chunks
 
     def spy(inputs, run_dir, *args):
         seen.append(run_dir)
         return real(inputs, run_dir, *args)
 
-    monkeypatch.setattr(runner, "run_chunk", spy)
+    monkeypatch.setattr(runner, "run_chunks", spy)
     monkeypatch.chdir(tmp_path)
     assert cli.main(["run", "-n", "1", "--chunk-size", "1", "--seed", "1", "--out", "rel",
                      "--run-id", "x", "--no-report"]) == 0

@@ -97,3 +97,23 @@ def test_until_decided_needs_a_boundary(tmp_path, capsys):
     code, rd = run(tmp_path, "nob", site(tmp_path, False), "-n", "400", "--until-decided")
     assert code == 2 and not rd.exists()
     assert "--until-decided needs a range boundary" in capsys.readouterr().err
+
+
+def test_judging_chunks_fly_in_batches_fixed_by_their_indices(tmp_path):
+    """Issue 22, item 2: the chunks fly 1, 2, 4 ... to an engine batch (at most
+    flight.MAX_BATCH rockets), the groups fixed by the chunks' indices, so a run's parts are
+    the same with --jobs 1 and --jobs 2 (the waves differ, the batches do not): equal bit for bit (the parts' bytes differ only
+    by the run id in their metadata)."""
+    from dispersion import flight, runner
+
+    chunks = [{"index": k} for k in range(20)]
+    sizes = [len(g) for g in runner.decision_groups(chunks, 1000)]
+    assert sizes == [1, 2, 4, 8, 5] and flight.MAX_BATCH // 1000 == 8
+    assert [[c["index"] for c in g] for g in runner.decision_groups(chunks[::-1], 4096)][:3] == [
+        [0], [1, 2], [3, 4]]
+    args = ("-n", "1400", "--chunk-size", "200", "--until-decided", "--max-outside", "1e-2")
+    _, one = run(tmp_path, "j1", site(tmp_path), *args)
+    _, two = run(tmp_path, "j2", site(tmp_path, name="s2.toml"), *args, "--jobs", "2")
+    m1, m2 = (json.loads((d / "manifest.json").read_text()) for d in (one, two))
+    assert m1["until_decided"]["rockets"] == m2["until_decided"]["rockets"] >= 600
+    pd.testing.assert_frame_equal(frame(one), frame(two), check_exact=True)
