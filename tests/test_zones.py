@@ -474,17 +474,9 @@ def _assert_same_zones(streamed, memory, unavailable, method):
                                                                     rel=1e-9)
 
 
-def test_streamed_zones_equal_in_memory_when_the_halves_are_even(tmp_path):
-    # 3570 rockets: build_half puts exactly 3570 // 2 in the build half, so both paths size the
-    # bandwidth range alike (see the next test)
-    assert int(zones.build_half(np.arange(3570)).sum()) == 3570 // 2
-    _assert_same_zones(*_streamed_and_in_memory(tmp_path, 3570))
-
-
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "landing_zones sizes the grid with DensityGrid(radius, mo.n // 2) where zones_from_points "
-    "uses the build half's actual count: the normal-reference bandwidth, hence the grid's "
-    "margin, cell and the cross-validated bandwidth differ (3e-4 relative in area here)"))
 def test_streamed_zones_equal_in_memory(tmp_path):
-    # 3000 rockets: 1512 in the build half
-    _assert_same_zones(*_streamed_and_in_memory(tmp_path, 3000))
+    """Both paths are CloudZones fed the same landings (whole, or part by part), whatever the
+    split's sizes: 3000 rockets put 1512 in the build half, 3570 exactly half."""
+    assert int(zones.build_half(np.arange(3000)).sum()) == 1512
+    for n in (3000, 3570):
+        _assert_same_zones(*_streamed_and_in_memory(tmp_path / str(n), n))

@@ -106,7 +106,7 @@ def summarize(run_dir):
     flown = _Pass1(run_dir, bpoly)
     d2 = _mahalanobis_pass(run_dir, flown.moments)
     blocks = {name: ellipse_block(flown.moments[name], d2[name], site_cfg) for name in d2}
-    zones = landing_zones(run_dir, flown.moments, d2, site_cfg, bpoly)
+    zones = landing_zones(run_dir, site_cfg, bpoly)
     recorded = manifest.get("scenarios")
     scenarios = (list(recorded) if recorded
                  else [s for s in SCENARIOS if flown.moments[f"landing_{s}"].n])

@@ -51,15 +51,17 @@ import numpy as np
 import shapely
 from scipy import fft as sp_fft
 from scipy import special
+from shapely.geometry.polygon import orient
 
 from dispersion import boundary as range_boundary
 from dispersion import geo, rundir
 from dispersion.flight import SCENARIOS
 from dispersion.stats.clouds import ok_points, pad_origin, principal_axes
+from dispersion.stats.moments import Moments
 
 __all__ = ["ZONE_P", "ZONE_CONFIDENCE", "GRID_CELLS", "build_half", "wilks_rank",
            "min_calibration", "Whitening", "DensityGrid", "zone_list", "zone_geometry",
-           "zones_from_points",
+           "CloudZones", "zones_from_points",
            "landing_zones"]
 
 
@@ -310,7 +312,12 @@ class DensityGrid:
             polys.append(shapely.Polygon(rings[0], rings[1:]))
         geom = shapely.MultiPolygon(polys) if polys else shapely.MultiPolygon()
         geom = shapely.make_valid(geom)
-        return geom.simplify(0.25 * self.d, preserve_topology=True)
+        # Fewer vertices, never less ground: Douglas-Peucker within a quarter cell cuts inside
+        # convex bends, so the result is grown back by that quarter cell (arcs of 16 segments
+        # per turn, inscribed, so grown by 1 / cos(pi/16) to cover them)
+        tol = 0.25 * self.d
+        geom = geom.simplify(tol, preserve_topology=True)
+        return geom.buffer(tol / math.cos(math.pi / 16), quad_segs=4)
 
 
 @functools.lru_cache(maxsize=2)
@@ -323,8 +330,10 @@ def _k2_index(m):
 
 def _polygons(geom):
     """A (Multi)Polygon as a list of polygons, each a list of rings (outer first, then holes),
-    each ring an (k, 2) array of [x, y] (closed: first == last)."""
-    parts = [g for g in shapely.get_parts(geom) if isinstance(g, shapely.Polygon) and not g.is_empty]
+    each ring an (k, 2) array of [x, y] (closed: first == last), outer rings counterclockwise
+    and holes clockwise in (x, y) = (east, north)."""
+    parts = [orient(g, 1.0) for g in shapely.get_parts(geom)
+             if isinstance(g, shapely.Polygon) and not g.is_empty]
     return [[np.asarray(p.exterior.coords)] + [np.asarray(r.coords) for r in p.interiors]
             for p in parts]
 
@@ -447,104 +456,133 @@ def _no_zones(reason, levels=ZONE_P, confidence=ZONE_CONFIDENCE):
     return [], [{"p": p, "confidence": confidence, "note": reason} for p in levels]
 
 
+class CloudZones:
+    """One cloud's zones, built in the passes of :data:`PASSES` over its landings, every pass
+    seeing every ok landing with its ``sample_id`` (in memory at once, or part by part):
+
+    1. ``moments``: the build half's mean and covariance (the whitening);
+    2. ``radius``: the build half's largest whitened distance (the grid's extent);
+    3. ``bin``: the build half binned, then the density fitted;
+    4. ``score``: every landing's density (the calibration half's ranks; the in-sample share).
+
+    Nothing but the build half shapes the density, so a calibration landing and a future one
+    are alike to it: the exchangeability Wilks' statement rests on.
+    """
+
+    PASSES = ("moments", "radius", "bin", "score")
+
+    def __init__(self, cells=GRID_CELLS, h=None):
+        self.cells, self.h = cells, h
+        self.mo = Moments(2)
+        self.n_all = 0
+        self.r2 = 0.0
+        self.w = self.grid = None
+        self.calib, self.scores = [], []
+        self.reason = None
+
+    def feed(self, step, east, north, sample_id):
+        """One block of landings (east, north [m], their sample ids) in pass ``step``."""
+        if self.reason is not None:
+            return
+        half = build_half(sample_id)
+        if step == "moments":
+            self.n_all += east.size
+            self.mo.add(np.column_stack([east[half], north[half]]))
+            return
+        u = self.w.u(east, north)
+        if step == "radius":
+            if half.any():
+                self.r2 = max(self.r2, float(np.max(np.sum(u[half] ** 2, axis=1))))
+        elif step == "bin":
+            self.grid.add(u[half])
+        else:
+            sc = self.grid.score(u)
+            self.calib.append(sc[~half])
+            self.scores.append(sc)
+
+    def end(self, step):
+        """Close pass ``step``: set up what the next one needs."""
+        if self.reason is not None:
+            return
+        if step == "moments":
+            if self.n_all < 3 or self.mo.n < 3:
+                self.reason = "fewer than 3 landings"
+                return
+            lam, vec = principal_axes(self.mo.cov())
+            self.w = Whitening(self.mo.mean, lam, vec, self.mo.n)
+            if not self.w.ok:
+                self.reason = "the landings lie on a line or at one point"
+        elif step == "radius":
+            self.grid = DensityGrid(math.sqrt(self.r2), self.mo.n, self.cells)
+        elif step == "bin":
+            self.grid.fit(self.h)
+
+    def result(self, site_origin, bpoly=None, levels=ZONE_P, confidence=ZONE_CONFIDENCE):
+        """(zones, unavailable, method) as :func:`zone_list` (method None without zones)."""
+        if self.n_all == 0:
+            return [], [], None
+        if self.reason is not None:
+            return (*_no_zones(self.reason, levels, confidence), None)
+        calib, scores = np.concatenate(self.calib), np.concatenate(self.scores)
+        zones, unavailable = zone_list(self.grid, self.w, calib, scores, site_origin, bpoly,
+                                       levels, confidence)
+        return zones, unavailable, _method(self.grid, self.w, self.grid.n, calib.size)
+
+
 def zones_from_points(east, north, site_config=None, sample_id=None, bpoly=None,
                       levels=ZONE_P, confidence=ZONE_CONFIDENCE, cells=GRID_CELLS, h=None):
-    """The zones of a cloud held in memory (tests, small callers); returns (zones,
-    unavailable, method) as :func:`zone_list` (method None without zones).
+    """The zones of a cloud held in memory (tests, small callers): :class:`CloudZones` fed
+    the whole cloud at once; returns (zones, unavailable, method) as :func:`zone_list`
+    (method None without zones).
 
     ``sample_id`` defaults to 0 .. n-1 (the split's hash); ``h`` fixes the bandwidth in
     whitened units instead of cross-validating it.
     """
     east = np.asarray(east, float)
     north = np.asarray(north, float)
-    n = east.size
-    sid = np.arange(n) if sample_id is None else np.asarray(sample_id)
-    if n < 3:
-        return (*_no_zones("fewer than 3 landings", levels, confidence), None)
-    mean = np.array([east.mean(), north.mean()])
-    lam, vec = principal_axes(np.cov(np.vstack([east, north])))
-    w = Whitening(mean, lam, vec, n)
-    if not w.ok:
-        return (*_no_zones("the landings lie on a line or at one point", levels, confidence),
-                None)
-    u = w.u(east, north)
-    half = build_half(sid)
-    grid = DensityGrid(float(np.sqrt(np.max(np.sum(u * u, axis=1)))), int(half.sum()), cells)
-    grid.add(u[half])
-    grid.fit(h)
-    scores = grid.score(u)
-    origin = pad_origin(site_config or {})
-    zones, unavailable = zone_list(grid, w, scores[~half], scores, origin, bpoly, levels,
-                                   confidence)
-    return zones, unavailable, _method(grid, w, half.sum(), (~half).sum())
+    sid = np.arange(east.size) if sample_id is None else np.asarray(sample_id)
+    cloud = CloudZones(cells, h)
+    for step in CloudZones.PASSES:
+        cloud.feed(step, east, north, sid)
+        cloud.end(step)
+    if cloud.n_all == 0:
+        return (*_no_zones("no landings", levels, confidence), None)
+    return cloud.result(pad_origin(site_config or {}), bpoly, levels, confidence)
 
 
-def landing_zones(run_dir, moments, d2, site_config, bpoly=None):
-    """The zones of every landing scenario of a run, streamed over its parts (two passes: bin
-    the build half, then score every landing), never holding the landings themselves.
-
-    Parameters
-    ----------
-    run_dir : path-like
-    moments : dict
-        ``{"landing_<s>": Moments}`` from the summary's first pass (count, mean, covariance).
-    d2 : dict
-        ``{"landing_<s>": squared Mahalanobis distances}`` from its second pass (their largest
-        sizes the grid).
-    site_config : dict
-    bpoly : shapely.Polygon, optional
-        The range boundary, for each zone's ``boundary_margin_m``.
+def landing_zones(run_dir, site_config, bpoly=None, scenarios=SCENARIOS):
+    """The zones of every landing scenario of a run, streamed over its parts
+    (:class:`CloudZones`: four passes), holding a score per landing, never the landings.
 
     Returns
     -------
     dict
         {scenario: {"zones": [...], "zones_unavailable": [...], "zones_method": {...} or
-        None}}.
+        None}} (empty lists for a scenario without an ok landing).
     """
-    out, live = {}, {}
-    for s in SCENARIOS:
-        mo = moments[f"landing_{s}"]
-        if mo.n == 0:
-            out[s] = {"zones": [], "zones_unavailable": [], "zones_method": None}
-            continue
-        lam, vec = principal_axes(mo.cov())
-        w = Whitening(mo.mean, lam, vec, mo.n)
-        if not w.ok:
-            zones, unavailable = _no_zones("the landings lie on a line or at one point")
-            out[s] = {"zones": zones, "zones_unavailable": unavailable, "zones_method": None}
-            continue
-        radius = float(np.sqrt(np.max(d2[f"landing_{s}"])))
-        live[s] = (w, DensityGrid(radius, mo.n // 2))
-    if live:
-        cols = (["status", "sample_id"] + [f"landing_{s}_status" for s in live]
-                + [f"landing_{s}_{q}_m" for s in live for q in ("east", "north")])
-        kept = {s: ([], []) for s in live}
-        for step in ("bin", "score"):
-            row = 0
-            for b in rundir.iter_batches(run_dir, cols):
-                sid = b["sample_id"]
-                if not np.issubdtype(np.asarray(sid).dtype, np.integer):
-                    sid = np.arange(row, row + sid.size)  # a run written without sample_id
-                row += sid.size
-                for s, (w, grid) in live.items():
-                    ce, cn = f"landing_{s}_east_m", f"landing_{s}_north_m"
-                    m = ok_points(b, ce, cn)
-                    u = w.u(b[ce][m], b[cn][m])
-                    half = build_half(sid[m])
-                    if step == "bin":
-                        grid.add(u[half])
-                    else:
-                        sc = grid.score(u)
-                        kept[s][0].append(sc[~half])
-                        kept[s][1].append(sc)
-            if step == "bin":
-                for _, grid in live.values():
-                    grid.fit()
-        origin = pad_origin(site_config)
-        for s, (w, grid) in live.items():
-            calib = np.concatenate(kept[s][0])
-            scores = np.concatenate(kept[s][1])
-            zones, unavailable = zone_list(grid, w, calib, scores, origin, bpoly)
-            out[s] = {"zones": zones, "zones_unavailable": unavailable,
-                      "zones_method": _method(grid, w, grid.n, calib.size)}
+    clouds = {s: CloudZones() for s in scenarios}
+    cols = (["status", "sample_id"] + [f"landing_{s}_status" for s in scenarios]
+            + [f"landing_{s}_{q}_m" for s in scenarios for q in ("east", "north")])
+    for step in CloudZones.PASSES:
+        live = {s: c for s, c in clouds.items() if c.reason is None
+                and (step == "moments" or c.n_all)}
+        if not live:
+            break
+        row = 0
+        for b in rundir.iter_batches(run_dir, cols):
+            sid = b["sample_id"]
+            if not np.issubdtype(np.asarray(sid).dtype, np.integer):
+                sid = np.arange(row, row + sid.size)  # a run written without sample_id
+            row += sid.size
+            for s, cloud in live.items():
+                ce, cn = f"landing_{s}_east_m", f"landing_{s}_north_m"
+                m = ok_points(b, ce, cn)
+                cloud.feed(step, b[ce][m], b[cn][m], sid[m])
+        for cloud in live.values():
+            cloud.end(step)
+    origin = pad_origin(site_config)
+    out = {}
+    for s, cloud in clouds.items():
+        zones, unavailable, method = cloud.result(origin, bpoly)
+        out[s] = {"zones": zones, "zones_unavailable": unavailable, "zones_method": method}
     return out
