@@ -9,7 +9,7 @@ parameter, then maps each coordinate through its distribution's inverse CDF:
 - ``sobol``: a scrambled Sobol' sequence (Owen scrambling), a low-discrepancy design.
 
 The inverse-CDF map honours truncation exactly: a truncated normal is sampled as
-``mean + std * Phi^-1(Phi(a) + u (Phi(b) - Phi(a)))`` (scipy.stats.truncnorm), so no draw can
+``mean + std * Phi^-1(Phi(a) + u (Phi(b) - Phi(a)))`` (:func:`truncated_normal_ppf`), so no draw can
 leave [low, high] and no rejection loop is needed. Randomness comes only from the generator
 passed in; a run gives chunk k the generator of the k-th child of its root SeedSequence, so its
 content depends on the seed, sampler and chunk size, never on the number of workers.
@@ -20,13 +20,20 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy import stats
-from scipy.stats import qmc
+from scipy import special
 
 from dispersion.config import PHYSICAL_BOUNDS, Distribution
 
 SAMPLERS = ("random", "lhs", "sobol")
 
+
+
+def _qmc():
+    """scipy.stats.qmc, imported when a design needs it: scipy.stats takes about a second to
+    import, and a plain Monte Carlo run (and ``fly``, ``check``) never uses it."""
+    from scipy.stats import qmc  # delayed: scipy.stats costs a second of start-up
+
+    return qmc
 
 
 def unit_design(sampler: str, n: int, d: int, rng: np.random.Generator) -> np.ndarray:
@@ -36,8 +43,9 @@ def unit_design(sampler: str, n: int, d: int, rng: np.random.Generator) -> np.nd
     if sampler == "random":
         u = rng.random((n, d))
     elif sampler == "lhs":
-        u = qmc.LatinHypercube(d, rng=rng).random(n)
+        u = _qmc().LatinHypercube(d, rng=rng).random(n)
     elif sampler == "sobol":
+        qmc = _qmc()
         with warnings.catch_warnings():
             # balance properties want n a power of two; any n is still a valid design
             warnings.simplefilter("ignore", UserWarning)
@@ -49,6 +57,62 @@ def unit_design(sampler: str, n: int, d: int, rng: np.random.Generator) -> np.nd
     return np.clip(u, tiny, 1.0 - tiny)
 
 
+def triangular_ppf(u, c):
+    """Inverse CDF of the triangular distribution on [0, 1] with its mode at c in [0, 1]:
+    the CDF is x^2 / c left of the mode and 1 - (1 - x)^2 / (1 - c) right of it."""
+    u = np.asarray(u, dtype=float)
+    return np.where(u < c, np.sqrt(c * u), 1.0 - np.sqrt((1.0 - c) * (1.0 - u)))
+
+
+def _log1mexp(d):
+    """log(1 - exp(d)) for d <= 0, accurate at both ends (Maechler 2012, "Accurately computing
+    log(1 - exp(-|a|))", CRAN Rmpfr vignette: expm1 above -ln 2, log1p below)."""
+    d = np.asarray(d, dtype=float)
+    with np.errstate(divide="ignore"):
+        return np.where(d > -np.log(2.0), np.log(-np.expm1(d)), np.log1p(-np.exp(d)))
+
+
+def _log_normal_mass(a, b):
+    """log(Phi(b) - Phi(a)) for a < b, in the tail where it is accurate: from log Phi on the
+    left of 0, by symmetry on the right, and 1 - Phi(a) - Phi(-b) across it."""
+    a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    out = np.empty(a.shape)
+    left, right = b <= 0, a > 0
+    mid = ~(left | right)
+    lb, la = special.log_ndtr(b[left]), special.log_ndtr(a[left])
+    out[left] = lb + _log1mexp(la - lb)
+    ua, ub = special.log_ndtr(-a[right]), special.log_ndtr(-b[right])
+    out[right] = ua + _log1mexp(ub - ua)
+    out[mid] = np.log1p(-special.ndtr(a[mid]) - special.ndtr(-b[mid]))
+    return out
+
+
+def truncated_normal_ppf(u, a, b):
+    """Inverse CDF of the standard normal truncated to [a, b] (either may be infinite).
+
+    Phi(x) = Phi(a) + u (Phi(b) - Phi(a)), solved in log space in the tail where it is
+    accurate: on the left (a < 0) log Phi(x) = logaddexp(log Phi(a), log u + log Z) and
+    x = Phi^-1 of it (scipy.special.ndtri_exp); otherwise the mirror image, -x for the window
+    [-b, -a] at 1 - u. Z = Phi(b) - Phi(a) (:func:`_log_normal_mass`). The same formulation as
+    scipy.stats.truncnorm (its ppf agrees to a few ulps, ``tests/test_sampling.py``), without
+    importing scipy.stats.
+    """
+    u, a, b = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(a, dtype=float),
+                                  np.asarray(b, dtype=float))
+    out = np.empty(u.shape)
+    left = a < 0
+    right = ~left
+    if left.any():
+        ul, al, bl = u[left], a[left], b[left]
+        log_phi = np.logaddexp(special.log_ndtr(al), np.log(ul) + _log_normal_mass(al, bl))
+        out[left] = special.ndtri_exp(log_phi)
+    if right.any():
+        ur, ar, br = u[right], a[right], b[right]
+        log_phi = np.logaddexp(special.log_ndtr(-br), np.log1p(-ur) + _log_normal_mass(ar, br))
+        out[right] = -special.ndtri_exp(log_phi)
+    return out
+
+
 def inverse_cdf(dist: Distribution, nominal: float, u: np.ndarray) -> np.ndarray:
     """Map uniform u in (0, 1) through the inverse CDF of one distribution. Shape of u."""
     if dist.dist == "uniform":
@@ -57,13 +121,13 @@ def inverse_cdf(dist: Distribution, nominal: float, u: np.ndarray) -> np.ndarray
         return dist.std * np.sqrt(-2.0 * np.log1p(-u))
     if dist.dist == "triangular":
         width = dist.high - dist.low
-        return stats.triang.ppf(u, (dist.mode - dist.low) / width, loc=dist.low, scale=width)
+        return dist.low + width * triangular_ppf(u, (dist.mode - dist.low) / width)
     mean = nominal if dist.mean is None else dist.mean
     a = -np.inf if dist.low is None else (dist.low - mean) / dist.std
     b = np.inf if dist.high is None else (dist.high - mean) / dist.std
     if np.isinf(a) and np.isinf(b):
-        return mean + dist.std * stats.norm.ppf(u)
-    x = stats.truncnorm.ppf(u, a, b, loc=mean, scale=dist.std)
+        return mean + dist.std * special.ndtri(u)
+    x = mean + dist.std * truncated_normal_ppf(u, a, b)
     # ppf rounding can land an ulp outside the window; the bounds are a promise
     return np.clip(x, -np.inf if dist.low is None else dist.low,
                    np.inf if dist.high is None else dist.high)

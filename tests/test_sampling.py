@@ -1,6 +1,8 @@
 """Uncertainty sampling (dispersion.sampling): bounds, moments, Latin strata, Sobol, seeding."""
 
 import math
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -10,6 +12,8 @@ from scipy import stats
 from dispersion import config, flight, runner, sampling
 from dispersion.config import Distribution
 from dispersion.errors import ConfigError
+from dispersion.stats.bounds import clopper_pearson_upper
+from dispersion.stats.moments import rankdata
 
 SAMPLERS = sampling.SAMPLERS
 
@@ -201,3 +205,45 @@ def test_a_spread_that_leaves_the_physical_range_is_a_config_error(tmp_path):
         config.load_rocket(path)
     path.write_text(rocket + 'main_delay_s = { dist = "normal", std = 0.3, low = 0.0 }\n')
     assert config.load_rocket(path).uncertainty[-1].low == 0.0
+
+
+# ---------------------------------------------------------------------------------------------
+# the inverse CDFs without scipy.stats (issue 22, item 3: start-up), against scipy.stats
+
+
+@pytest.mark.parametrize("a, b", [(-2.0, 2.0), (-3.0, 0.5), (0.5, 4.0), (-np.inf, 1.0),
+                                  (1.5, np.inf), (-9.0, -7.5), (6.0, 8.0), (-0.1, 0.1)])
+def test_truncated_normal_ppf_matches_scipy_stats_truncnorm(a, b):
+    u = np.r_[1e-12, 1e-6, np.linspace(0.001, 0.999, 999), 1 - 1e-6, 1 - 1e-12]
+    ours = sampling.truncated_normal_ppf(u, a, b)
+    ref = stats.truncnorm.ppf(u, a, b)
+    np.testing.assert_allclose(ours, ref, rtol=1e-12, atol=1e-13)
+    assert np.all(ours >= a) and np.all(ours <= b) and np.all(np.diff(ours) >= 0)
+
+
+@pytest.mark.parametrize("c", [0.0, 0.3, 0.5, 1.0])
+def test_triangular_ppf_matches_scipy_stats_triang(c):
+    u = np.linspace(1e-9, 1 - 1e-9, 1001)
+    np.testing.assert_allclose(sampling.triangular_ppf(u, c), stats.triang.ppf(u, c),
+                               rtol=1e-14, atol=1e-15)
+
+
+def test_rankdata_and_the_clopper_pearson_bound_match_scipy_stats():
+    rng = np.random.default_rng(4)
+    for x in (rng.normal(size=500), rng.integers(0, 7, size=500).astype(float), np.ones(5),
+              np.array([3.0]), np.zeros(0)):
+        np.testing.assert_array_equal(rankdata(x), stats.rankdata(x))
+    for k, n in ((0, 3000), (1, 3000), (7, 100), (99, 100)):
+        assert clopper_pearson_upper(k, n) == pytest.approx(stats.beta.ppf(0.95, k + 1, n - k),
+                                                            rel=1e-14)
+
+
+def test_a_plain_run_does_not_import_scipy_stats():
+    """Start-up (issue 22, item 3): the CLI, the engine, the random sampler and the statistics
+    import without scipy.stats (a second of start-up); lhs and sobol import its qmc."""
+    code = ("import sys, numpy as np; from dispersion import cli, stats, sampling, runner; "
+            "sampling.unit_design('random', 4, 2, np.random.default_rng(0)); "
+            "print('scipy.stats' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["False"]

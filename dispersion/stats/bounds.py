@@ -13,7 +13,7 @@ outside_range
 
 import math
 
-from scipy import stats as _sps
+from scipy import special
 
 from dispersion import rundir
 
@@ -47,7 +47,7 @@ def clopper_pearson_upper(k, n, confidence=0.95):
     n = int(n)
     if n <= 0 or k >= n:
         return 1.0
-    return float(_sps.beta.ppf(confidence, k + 1, n - k))
+    return float(special.betaincinv(k + 1, n - k, confidence))  # the Beta(k+1, n-k) quantile
 
 
 def verdict(summary, max_outside=1e-3, run_dir=None):

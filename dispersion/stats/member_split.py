@@ -12,7 +12,7 @@ of the variance the members explain.
 import math
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
+import shapely
 
 from dispersion.stats.bounds import clopper_pearson_upper
 from dispersion.stats.clouds import azimuth_deg, principal_axes
@@ -170,11 +170,8 @@ def max_separation(points):
     if len(p) < 2:
         return 0.0
     if len(p) > 200:
-        try:
-            p = p[ConvexHull(p).vertices]
-        except QhullError:  # collinear points: their extent along the line
-            t = p @ principal_axes(np.cov(p.T))[1][:, 0]
-            return float(t.max() - t.min())
+        hull = shapely.MultiPoint(p).convex_hull  # GEOS; a segment for collinear points
+        p = shapely.get_coordinates(hull)
     d = p[:, None, :] - p[None, :, :]
     return float(np.sqrt((d ** 2).sum(axis=-1)).max())
 

@@ -8,9 +8,8 @@ LeVeque (1979), with full float64 accuracy for any number of blocks.
 import math
 
 import numpy as np
-from scipy import stats as _sps
 
-__all__ = ["Moments", "quantiles", "moment_stats", "spearman"]
+__all__ = ["Moments", "quantiles", "moment_stats", "spearman", "rankdata"]
 
 
 class Moments:
@@ -95,11 +94,25 @@ def moment_stats(mo):
     }
 
 
+def rankdata(x):
+    """Ranks 1 .. n of the values of x, ties given the mean of their ranks (as
+    scipy.stats.rankdata's "average", without importing scipy.stats)."""
+    x = np.asarray(x)
+    n = x.size
+    order = np.argsort(x, kind="mergesort")
+    xs = x[order]
+    starts = np.flatnonzero(np.r_[True, xs[1:] != xs[:-1]])
+    ends = np.r_[starts[1:], n]  # each group of equal values: sorted positions start .. end-1
+    ranks = np.empty(n)
+    ranks[order] = np.repeat((starts + ends + 1) / 2.0, ends - starts)
+    return ranks
+
+
 def spearman(x, y_rank):
     """Spearman rho of x against pre-ranked y (same length); None when undefined (constant)."""
     if x.size < 3:
         return None
-    xr = _sps.rankdata(x)
+    xr = rankdata(x)
     sx = xr.std()
     sy = y_rank.std()
     if sx == 0 or sy == 0:

@@ -13,7 +13,6 @@ import json
 from pathlib import Path
 
 import numpy as np
-from scipy import stats as _sps
 
 from dispersion import boundary as range_boundary
 from dispersion import rundir, sequential, windinfo
@@ -30,7 +29,7 @@ from dispersion.stats.clouds import (
     principal_axes,
 )
 from dispersion.stats.member_split import MemberMoments, member_codes, members_summary
-from dispersion.stats.moments import Moments, moment_stats, quantiles, spearman
+from dispersion.stats.moments import Moments, moment_stats, quantiles, rankdata, spearman
 from dispersion.stats.zones import landing_zones
 
 __all__ = ["SUMMARY_VERSION", "EXTRA_OUTPUTS", "summarize", "write_summary", "read_summary",
@@ -318,7 +317,7 @@ def _sensitivity(run_dir, manifest, flown, landing):
     for s in SCENARIOS:
         if landing[s]["n"]:
             targets[f"landing_{s}_distance_m"] = (flown.dist_mask[s], flown.dists[s])
-    target_ranks = {t: _sps.rankdata(v) if v.size else v for t, (m, v) in targets.items()}
+    target_ranks = {t: rankdata(v) if v.size else v for t, (m, v) in targets.items()}
     rho = {t: {} for t in targets}
     for inp in inputs:
         x_all = _cat([b[inp] for b in rundir.iter_batches(run_dir, [inp])])
@@ -330,7 +329,7 @@ def _sensitivity(run_dir, manifest, flown, landing):
             if fin.all():
                 rho[t][inp] = spearman(x, target_ranks[t])
             else:
-                rho[t][inp] = spearman(x[fin], _sps.rankdata(v[fin]))
+                rho[t][inp] = spearman(x[fin], rankdata(v[fin]))
         del x_all
     return {"method": "spearman", "inputs": inputs, "rho": rho}
 
