@@ -101,9 +101,14 @@ def rankdata(x):
     n = x.size
     order = np.argsort(x, kind="mergesort")
     xs = x[order]
-    starts = np.flatnonzero(np.r_[True, xs[1:] != xs[:-1]])
-    ends = np.r_[starts[1:], n]  # each group of equal values: sorted positions start .. end-1
+    new = np.r_[True, xs[1:] != xs[:-1]]
+    del xs
     ranks = np.empty(n)
+    if new.all():  # no ties: the sorted position (the common case, without the groups)
+        ranks[order] = np.arange(1, n + 1)
+        return ranks
+    starts = np.flatnonzero(new)
+    ends = np.r_[starts[1:], n]  # each group of equal values: sorted positions start .. end-1
     ranks[order] = np.repeat((starts + ends + 1) / 2.0, ends - starts)
     return ranks
 
@@ -113,6 +118,7 @@ def spearman(x, y_rank):
     if x.size < 3:
         return None
     xr = rankdata(x)
+    y_rank = np.asarray(y_rank, dtype=float)  # may be held as float32 (exact ranks)
     sx = xr.std()
     sy = y_rank.std()
     if sx == 0 or sy == 0:

@@ -104,7 +104,8 @@ def summarize(run_dir):
     bpoly = range_boundary.polygon(bnd) if bnd is not None else None
     flown = _Pass1(run_dir, bpoly)
     d2 = _mahalanobis_pass(run_dir, flown.moments)
-    blocks = {name: ellipse_block(flown.moments[name], d2[name], site_cfg) for name in d2}
+    blocks = {name: ellipse_block(flown.moments[name], d2.pop(name), site_cfg)
+              for name in list(d2)}  # each cloud's distances freed once its ellipses are made
     zones = landing_zones(run_dir, site_cfg, bpoly)
     recorded = manifest.get("scenarios")
     scenarios = (list(recorded) if recorded
@@ -251,7 +252,9 @@ def _mahalanobis_pass(run_dir, moments):
         if mo.n:
             lam, vec = principal_axes(mo.cov())
             axes[name] = (mo.mean.copy(), lam, vec)
-    d2 = {name: [] for name in axes}
+    # filled in place (each cloud's count is known): no second copy at 10^6 rockets
+    d2 = {name: np.empty(int(moments[name].n)) for name in axes}
+    filled = dict.fromkeys(axes, 0)
     if axes:
         cols = (["status"] + [f"landing_{s}_status" for s in SCENARIOS]
                 + [c for name in axes for c in clouds[name]])
@@ -260,8 +263,14 @@ def _mahalanobis_pass(run_dir, moments):
                 ce, cn = clouds[name]
                 e, n = b[ce], b[cn]
                 m = ok_points(b, ce, cn)
-                d2[name].append(mahalanobis2(e[m], n[m], mean, lam, vec))
-    return {name: _cat(d2.get(name, [])) for name in moments}
+                k = filled[name]
+                part = mahalanobis2(e[m], n[m], mean, lam, vec)
+                if k + part.size > d2[name].size:
+                    raise rundir.DamagedRun(f"{run_dir}: the run's parts changed while it "
+                                            f"was summarised; summarise it again")
+                d2[name][k:k + part.size] = part
+                filled[name] = k + part.size
+    return {name: d2[name][:filled[name]] if name in d2 else np.zeros(0) for name in moments}
 
 
 def _landing_block(s, block, flown, available, bpoly):
@@ -317,7 +326,9 @@ def _sensitivity(run_dir, manifest, flown, landing):
     for s in SCENARIOS:
         if landing[s]["n"]:
             targets[f"landing_{s}_distance_m"] = (flown.dist_mask[s], flown.dists[s])
-    target_ranks = {t: rankdata(v) if v.size else v for t, (m, v) in targets.items()}
+    # float32 holds ranks exactly up to 2^24 rockets (half-ranks of ties to 2^23)
+    target_ranks = {t: rankdata(v).astype(np.float32) if v.size else v
+                    for t, (m, v) in targets.items()}
     rho = {t: {} for t in targets}
     for inp in inputs:
         x_all = _cat([b[inp] for b in rundir.iter_batches(run_dir, [inp])])

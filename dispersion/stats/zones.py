@@ -368,8 +368,9 @@ def zone_list(grid, whitening, calib_scores, all_scores, site_origin, bpoly=None
     unavailable : list of dict
         p, confidence and ``note`` (why not) for each level without a zone.
     """
-    calib = np.sort(np.asarray(calib_scores, float))
-    all_sorted = np.sort(np.asarray(all_scores, float))
+    calib = np.sort(np.asarray(calib_scores))
+    all_sorted = np.sort(np.asarray(all_scores))
+    del all_scores  # the caller's copy may go: the parent's memory at 10^6 landings
     m = calib.size
     jac = math.sqrt(whitening.lam[0] * whitening.lam[1])  # m^2 per whitened unit area
     lat0, lon0, h0 = site_origin
@@ -496,7 +497,9 @@ class CloudZones:
         elif step == "bin":
             self.grid.add(u[half])
         else:
-            sc = self.grid.score(u)
+            # float32: 4 bytes a landing (a monotone rounding keeps the ranks Wilks needs;
+            # the level line moves by 6e-8 of the density, inside the outline's margin)
+            sc = self.grid.score(u).astype(np.float32)
             self.calib.append(sc[~half])
             self.scores.append(sc)
 
@@ -524,6 +527,7 @@ class CloudZones:
         if self.reason is not None:
             return (*_no_zones(self.reason, levels, confidence), None)
         calib, scores = np.concatenate(self.calib), np.concatenate(self.scores)
+        self.calib, self.scores = [], []
         zones, unavailable = zone_list(self.grid, self.w, calib, scores, site_origin, bpoly,
                                        levels, confidence)
         return zones, unavailable, _method(self.grid, self.w, self.grid.n, calib.size)
