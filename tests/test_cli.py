@@ -227,7 +227,7 @@ def test_check_without_a_range_boundary_is_exit_2(tmp_path, capsys):
 def test_ctrl_c_stops_cleanly_and_the_run_resumes(tmp_path):
     import signal as sig
 
-    cmd = [sys.executable, "-m", "dispersion", "run", "-n", "3000", "--chunk-size", "200",
+    cmd = [sys.executable, "-m", "dispersion", "run", "-n", "1600", "--chunk-size", "200",
            "--seed", "2", "--run-id", "cc", "--out", str(tmp_path), "--no-report"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: sig.signal(sig.SIGINT, sig.SIG_DFL))
@@ -239,10 +239,10 @@ def test_ctrl_c_stops_cleanly_and_the_run_resumes(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
     assert "--resume --run-id cc" in err and "Traceback" not in err
-    assert len(list(samples.glob("part-*.parquet"))) < 15
+    assert len(list(samples.glob("part-*.parquet"))) < 8
     assert cli.main(["run", "--resume", "--run-id", "cc", "--out", str(tmp_path),
                      "--no-report"]) == 0
-    assert len(list(samples.glob("part-*.parquet"))) == 15
+    assert len(list(samples.glob("part-*.parquet"))) == 8
 
 
 def test_scheduler_needs_the_dask_backend(tmp_path, capsys):

@@ -67,13 +67,17 @@ __all__ = ["ZONE_P", "ZONE_CONFIDENCE", "GRID_CELLS", "build_half", "wilks_rank"
 
 ZONE_P = (0.50, 0.90, 0.95, 0.99)
 ZONE_CONFIDENCE = 0.95
-#: Cells per side of the whitened grid (padded to twice that for the FFT)
+#: Cells per side of the whitened grid (padded to twice that for the FFT), and fewer for a
+#: cloud of fewer than :data:`FINE_GRID_FROM` build landings, whose bandwidth is wider (the
+#: FFTs then cost a quarter)
 GRID_CELLS = 512
+COARSE_GRID_CELLS = 256
+FINE_GRID_FROM = 5000
 #: Half-width of the grid in whitened units at most: landings farther than this many standard
 #: deviations of the cloud from its mean score 0 and lie outside every zone
 MAX_RADIUS = 12.0
 #: Bandwidths tried by cross-validation (geometric grid)
-N_BANDWIDTHS = 40
+N_BANDWIDTHS = 28
 
 
 def build_half(sample_id):
@@ -249,7 +253,7 @@ class DensityGrid:
         the pilot over the points, so the kernels narrow in the dense clusters and widen in
         the sparse fringe, where one fixed h sized for the clusters leaves a spray of islands
         around single landings. On the grid the local factor is taken at each node, rounded
-        to steps of a factor 1.25 (one FFT per step) and kept within [one cell, an eighth of
+        to steps of a factor 1.4 (one FFT per step) and kept within [one cell, an eighth of
         the padded grid] (no wrap-around).
         """
         spec = self._spectrum()
@@ -270,7 +274,7 @@ class DensityGrid:
                 g = math.exp(float(weights @ np.log(pilot)) / float(weights.sum()))
                 h_node = self.h * np.sqrt(g / np.maximum(f / norm, 1e-300))
                 h_node = np.clip(h_node, self.d, m * self.d / 16.0)
-                step = math.log(1.25)
+                step = math.log(1.4)
                 cls = np.rint(np.log(h_node / self.h) / step).astype(int)
                 total = np.zeros_like(c_hat)
                 used = np.unique(cls[self.counts > 0])
@@ -312,10 +316,10 @@ class DensityGrid:
             polys.append(shapely.Polygon(rings[0], rings[1:]))
         geom = shapely.MultiPolygon(polys) if polys else shapely.MultiPolygon()
         geom = shapely.make_valid(geom)
-        # Fewer vertices, never less ground: Douglas-Peucker within a quarter cell cuts inside
-        # convex bends, so the result is grown back by that quarter cell (arcs of 16 segments
+        # Fewer vertices, never less ground: Douglas-Peucker within a tenth of a cell cuts
+        # inside convex bends, so the result is grown back by that much (arcs of 16 segments
         # per turn, inscribed, so grown by 1 / cos(pi/16) to cover them)
-        tol = 0.25 * self.d
+        tol = 0.1 * self.d
         geom = geom.simplify(tol, preserve_topology=True)
         return geom.buffer(tol / math.cos(math.pi / 16), quad_segs=4)
 
@@ -472,7 +476,7 @@ class CloudZones:
 
     PASSES = ("moments", "radius", "bin", "score")
 
-    def __init__(self, cells=GRID_CELLS, h=None):
+    def __init__(self, cells=None, h=None):
         self.cells, self.h = cells, h
         self.mo = Moments(2)
         self.n_all = 0
@@ -516,7 +520,9 @@ class CloudZones:
             if not self.w.ok:
                 self.reason = "the landings lie on a line or at one point"
         elif step == "radius":
-            self.grid = DensityGrid(math.sqrt(self.r2), self.mo.n, self.cells)
+            cells = self.cells or (GRID_CELLS if self.mo.n >= FINE_GRID_FROM
+                                   else COARSE_GRID_CELLS)
+            self.grid = DensityGrid(math.sqrt(self.r2), self.mo.n, cells)
         elif step == "bin":
             self.grid.fit(self.h)
 
@@ -534,7 +540,7 @@ class CloudZones:
 
 
 def zones_from_points(east, north, site_config=None, sample_id=None, bpoly=None,
-                      levels=ZONE_P, confidence=ZONE_CONFIDENCE, cells=GRID_CELLS, h=None):
+                      levels=ZONE_P, confidence=ZONE_CONFIDENCE, cells=None, h=None):
     """The zones of a cloud held in memory (tests, small callers): :class:`CloudZones` fed
     the whole cloud at once; returns (zones, unavailable, method) as :func:`zone_list`
     (method None without zones).
