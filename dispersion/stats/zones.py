@@ -73,6 +73,8 @@ ZONE_CONFIDENCE = 0.95
 GRID_CELLS = 512
 COARSE_GRID_CELLS = 256
 FINE_GRID_FROM = 5000
+SMALL_GRID_CELLS = 128  # under SMALL_GRID_UNDER build landings
+SMALL_GRID_UNDER = 800
 #: Half-width of the grid in whitened units at most: landings farther than this many standard
 #: deviations of the cloud from its mean score 0 and lie outside every zone
 MAX_RADIUS = 12.0
@@ -521,7 +523,8 @@ class CloudZones:
                 self.reason = "the landings lie on a line or at one point"
         elif step == "radius":
             cells = self.cells or (GRID_CELLS if self.mo.n >= FINE_GRID_FROM
-                                   else COARSE_GRID_CELLS)
+                                   else COARSE_GRID_CELLS if self.mo.n >= SMALL_GRID_UNDER
+                                   else SMALL_GRID_CELLS)
             self.grid = DensityGrid(math.sqrt(self.r2), self.mo.n, cells)
         elif step == "bin":
             self.grid.fit(self.h)
