@@ -224,6 +224,7 @@ def test_check_without_a_range_boundary_is_exit_2(tmp_path, capsys):
     assert "boundary" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_the_run_resumes(tmp_path):
     import signal as sig
 

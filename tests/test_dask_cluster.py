@@ -87,6 +87,7 @@ def _markers(samples):
     return out
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_run_loses_no_chunk(tmp_path):
     deadline = time.monotonic() + DEADLINE_S
     py = sys.executable

@@ -245,6 +245,7 @@ def test_calm_profile_cannot_be_scaled(tmp_path):
     assert wind.constant(0.0, 0.0).east_mps[0] == 0.0
 
 
+@pytest.mark.slow
 @pytest.mark.dask
 def test_a_dask_cluster_gives_the_same_table(site, tmp_path):
     """--backend dask (a local cluster of two workers) flies the cells as loky in-process does:

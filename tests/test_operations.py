@@ -218,6 +218,7 @@ def _wait_for_a_part(proc, run_dir, timeout=120):
         time.sleep(0.02)
 
 
+@pytest.mark.slow
 def test_sigterm_exits_143_with_the_resume_command_and_the_run_resumes(tmp_path):
     out = tmp_path / "runs"
     proc = _start(["run", "-n", "30", "--chunk-size", "5", "--seed", "4", "--run-id", "term",
@@ -273,6 +274,7 @@ def test_a_local_dask_cluster_starts_without_a_word_when_port_8787_is_taken(
     assert capfd.readouterr().err == ""
 
 
+@pytest.mark.slow
 @pytest.mark.dask
 def test_ctrl_c_under_dask_prints_the_message_alone(tmp_path, dask_default_port_taken):
     out = tmp_path / "runs"

@@ -106,6 +106,7 @@ def test_a_chunk_is_its_draw_from_the_kth_child_seed(base):
         assert not np.any(other[name] == params[name]), name
 
 
+@pytest.mark.slow
 @pytest.mark.dask
 def test_dask_backend_gives_identical_content_and_shuts_its_cluster_down(runs, base):
     before = {p.pid for p in multiprocessing.active_children()}
@@ -195,6 +196,7 @@ def test_resume_refuses_a_different_seed_or_config(base, capsys, files, flags, m
     assert _stamp(parts(base)) == before_parts
 
 
+@pytest.mark.slow
 def test_sigkill_midway_leaves_readable_parts_and_resume_completes_the_run(tmp_path):
     out = tmp_path / "runs"
     args = ["-n", "600", "--chunk-size", "50", "--jobs", "1", "--no-report", "--out", str(out)]
@@ -312,6 +314,7 @@ def test_workers_get_an_absolute_run_directory(tmp_path, monkeypatch):
     assert len(parts(tmp_path / "rel" / "x")) == 1
 
 
+@pytest.mark.slow
 def test_resume_takes_files_size_chunks_and_sampler_from_the_manifest(tmp_path, root):
     rocket, site = root / "configs" / "calisto.toml", root / "sites" / "spaceport-america.toml"
     args = (rocket, site, "-n", 30, "--chunk-size", 10, "--sampler", "lhs", "--seed", 5)
@@ -400,6 +403,7 @@ def test_code_digest_follows_the_bytes_of_every_source_file(tmp_path):
     assert _digest_of(copy) not in (with_sub, flipped, original)
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_run_when_one_byte_of_the_code_changed(tmp_path):
     """A run started by this code and resumed by a copy differing in one byte of one file is
     refused (exit 2, one line, nothing written); resumed by an identical copy it completes."""

@@ -5,6 +5,7 @@ depend on --jobs; the run, summary, verdict and report say how many rockets and 
 import json
 
 import pandas as pd
+import pytest
 
 from dispersion import cli, config, stats
 
@@ -33,6 +34,7 @@ def run(tmp_path, run_id, *args):
     return code, tmp_path / run_id
 
 
+@pytest.mark.slow
 def test_a_clear_go_stops_early_and_equals_a_fixed_run_of_that_size(tmp_path, capsys):
     """With P(outside) = 0 and a 1e-2 threshold the sequence settles GO after a few hundred
     rockets; the run keeps exactly the chunks up to the deciding one, which are those of a
@@ -99,6 +101,7 @@ def test_until_decided_needs_a_boundary(tmp_path, capsys):
     assert "--until-decided needs a range boundary" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_judging_chunks_fly_in_batches_fixed_by_their_indices(tmp_path):
     """Issue 22, item 2: the chunks fly 1, 2, 4 ... to an engine batch (at most
     flight.MAX_BATCH rockets), the groups fixed by the chunks' indices, so a run's parts are
