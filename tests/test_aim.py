@@ -176,6 +176,7 @@ def test_centre_and_point_targets(cross, sites):
                       n=1).columns["landing_main_east_m"][0] == pytest.approx(p[0], abs=1e-6)
 
 
+@pytest.mark.slow
 def test_json_and_run_at_the_aimed_setting(sites, tmp_path, capsys):
     code = cli.main(["aim", str(config.default_rocket_path()), str(sites["cross"]), "--json",
                      "--run", "-n", "4", "--seed", "3", "--out", str(tmp_path), "--run-id",

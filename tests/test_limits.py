@@ -177,6 +177,7 @@ def test_until_decided_stops_easy_cells_early(site, tmp_path):
         assert e["upper_95"] == pytest.approx(upper, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_resume_skips_finished_cells(site, tmp_path, capsys):
     argv = ["limits", str(config.default_rocket_path()), str(site), "--directions", "0",
             "--speeds", "0,8", "-n", "20", "--seed", "3", "--out", str(tmp_path),
@@ -471,11 +472,13 @@ def test_a_cell_flown_in_batches_of_chunks_is_the_cell_flown_chunk_by_chunk(
     with --until-decided), judged chunk by chunk, so its record is the one flown a chunk at a
     time: the same rockets, counts, decision and margins."""
     inputs = runner.load_inputs(None, site)
-    plan = limits.Plan(5, 700, 100, "random", 0.3, until_decided)
+    n = 700 if until_decided else 300  # without the rule the cell flies all of them
+    plan = limits.Plan(5, n, 100, "random", 0.3, until_decided)
     batched = limits.fly_cell(inputs, plan, 45.0, 9.0)
     assert [len(b) for b in limits._batches(700, 100, True)] == [1, 2, 4]
+    assert [len(b) for b in limits._batches(300, 100, False)] == [3]
     monkeypatch.setattr(limits.flight, "MAX_BATCH", 100)  # one chunk per batch, as before
-    assert [len(b) for b in limits._batches(700, 100, until_decided)] == [1] * 7
+    assert [len(b) for b in limits._batches(n, 100, until_decided)] == [1] * (n // 100)
     single = limits.fly_cell(inputs, plan, 45.0, 9.0)
     # counts and decisions exactly; the landings to rounding (vector kernels round the last
     # bit differently with the batch's length)

@@ -113,6 +113,7 @@ def test_draw_is_stratified_seeded_and_leaves_the_other_draws_alone(tmp_path):
     assert runner.chunk_members(plain, 9, 0, 0, 7) is None
 
 
+@pytest.mark.slow
 def test_members_run_is_independent_of_jobs_and_records_the_member(tmp_path):
     code1, one = run_cli(tmp_path, "--wind", EUROC23, "--wind-members", "--wind-window", WINDOW,
                          run_id="one")

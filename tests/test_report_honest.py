@@ -152,6 +152,7 @@ def test_old_run_of_demonstration_inputs_still_says_so(demo_run, tmp_path):
     assert items[1] == "Other input warnings: not recorded for this run (written by an older version)."
 
 
+@pytest.mark.slow
 def test_a_copy_of_the_demonstration_site_is_the_demonstration(tmp_path, capsys):
     """sites/aksaray.toml is the embedded site byte for byte: named by its path it is still the
     demonstration (the manifest's ``demonstration``, by content), though not the built-in
