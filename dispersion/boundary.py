@@ -223,14 +223,19 @@ def ellipse_margin_m(boundary, center_east_m, center_north_m, semi_major_m, semi
         return -over
     # The farthest point is inside the ellipse: bisection. Any point of E is within b of the
     # outline, so the overshoot is below over + b (+ the outline error).
-    lo, hi = over, (over + b + half_edge) / cos_arc + 1e-6
+    return -_overshoot(poly, shape, over, (over + b + half_edge) / cos_arc + 1e-6)
+
+
+def _overshoot(poly, shape, lo, hi):
+    """The least r in [lo, hi] for which ``poly`` grown by r covers ``shape``, to 0.01 m
+    (bisection; ``hi`` must cover it). [m]"""
     while hi - lo > 0.01:
         mid = 0.5 * (lo + hi)
         if poly.buffer(mid, quad_segs=_QUAD_SEGS).covers(shape):
             hi = mid
         else:
             lo = mid
-    return -hi
+    return hi
 
 
 def shape_margin_m(boundary, shape):
@@ -265,14 +270,7 @@ def shape_margin_m(boundary, shape):
     if over > 0.0 and poly.buffer(over / cos_arc + 1e-6, quad_segs=_QUAD_SEGS).covers(shape):
         return -over
     x0, y0, x1, y1 = shape.bounds
-    lo, hi = over, (over + math.hypot(x1 - x0, y1 - y0)) / cos_arc + 1e-6
-    while hi - lo > 0.01:
-        mid = 0.5 * (lo + hi)
-        if poly.buffer(mid, quad_segs=_QUAD_SEGS).covers(shape):
-            hi = mid
-        else:
-            lo = mid
-    return -hi
+    return -_overshoot(poly, shape, over, (over + math.hypot(x1 - x0, y1 - y0)) / cos_arc + 1e-6)
 
 
 # --------------------------------------------------------------------------------------------
