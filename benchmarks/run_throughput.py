@@ -2,7 +2,7 @@
 
 (a) N rockets (default 10,000) with ``--jobs 1``: the wall time of ``runner.run`` with the report
     off and on, and its split into the pieces a worker runs per chunk, timed one by one exactly
-    as ``runner.run_chunk`` calls them: sampling (``runner.draw_chunk``, turbulence included),
+    as ``runner.run_chunks`` calls them: sampling (``runner.draw_chunk``, turbulence included),
     flight (``flight.fly``), Parquet (``runner.chunk_table`` + ``pq.write_table`` + rename); then
     the summary (``stats.write_summary``) and the report (``report.write_report``: HTML, figures,
     KML, GeoJSON). Sampling + Parquet is given as a share of the run's wall time (target < 15 %).
@@ -72,7 +72,7 @@ def whole_run(rocket, site, n, chunk, jobs, out, run_id, report):
 
 
 def pieces(rocket, site, n, chunk, out):
-    """The per-chunk work of runner.run_chunk, timed piece by piece; then summary and report."""
+    """The per-chunk work of runner.run_chunks, timed piece by piece; then summary and report."""
     t = {"load inputs": 0.0, "sampling": 0.0, "flight": 0.0, "parquet": 0.0}
     inputs, t["load inputs"] = timed(runner.load_inputs, rocket, site)
     run_dir = Path(out) / "pieces"

@@ -392,12 +392,6 @@ def chunk_table(inputs: Inputs, run_id: str, first_id: int, params, result,
     return pa.table(cols).replace_schema_metadata(meta)
 
 
-def run_chunk(inputs: Inputs, run_dir: str, run_id: str, entropy: int, k: int, n: int,
-              first_id: int, sampler: str) -> dict:
-    """Draw, fly and write chunk k (n rockets from ``first_id``); :func:`run_chunks` of one."""
-    return run_chunks(inputs, run_dir, run_id, entropy, [(k, n, first_id)], sampler)[0]
-
-
 def run_chunks(inputs: Inputs, run_dir: str, run_id: str, entropy: int, chunks,
                sampler: str) -> list[dict]:
     """Draw chunks [(k, n, first_id), ...], fly them as one engine batch

@@ -376,7 +376,6 @@ def zone_list(grid, whitening, calib_scores, all_scores, site_origin, bpoly=None
     """
     calib = np.sort(np.asarray(calib_scores))
     all_sorted = np.sort(np.asarray(all_scores))
-    del all_scores  # the caller's copy may go: the parent's memory at 10^6 landings
     m = calib.size
     jac = math.sqrt(whitening.lam[0] * whitening.lam[1])  # m^2 per whitened unit area
     lat0, lon0, h0 = site_origin
