@@ -2,18 +2,16 @@
 
 (a) A run of the default rocket (``dispersion run -n 100000 --seed 1 --jobs 2 --no-report``,
     or ``--run-dir`` to reuse one): the run's wall time, ``summarize`` on it, and
-    ``landing_zones`` alone (after the summary's two passes, ``_Pass1`` and
-    ``_mahalanobis_pass``, which it needs), and zones as a share of the run's wall time
-    (target: at most 10 %).
+    ``landing_zones`` alone (its own four passes over the parts), and zones as a share of
+    the run's wall time (target: at most 10 %).
 (b) The peak memory of ``landing_zones`` alone on a synthetic run of ``--rows`` (1,000,000)
     rows: Parquet parts with the real part's schema, its rows tiled with new sample_ids and
-    jittered landings, and the real run's manifest. Measured in a child process that first
-    makes the moments and Mahalanobis distances (not counted) and then runs ``landing_zones``
-    under tracemalloc (numpy's buffers; pyarrow's pool is outside it), its peak split into
+    jittered landings, and the real run's manifest. Measured in a child process that runs
+    ``landing_zones`` under tracemalloc (numpy's buffers; pyarrow's pool is outside it), its peak split into
     binning + fits and scoring + outlines, and with the resident set before and its
     high-water mark (getrusage) after; at two sizes (``--rows`` / 5 and ``--rows``), for the
     growth per landing. What it should hold: the density grids
-    and one score per landing per scenario (plus the calibration half's copy), not the
+    and one float32 score per landing per scenario (plus the calibration half's copy), not the
     landings' columns.
 
 Usage::
@@ -48,32 +46,25 @@ site = (rundir.load_manifest(run).get("site") or {}).get("config") or {}
 bnd = boundary_enu(site)
 bpoly = range_boundary.polygon(bnd) if bnd is not None else None
 t = time.perf_counter()
-flown = summary._Pass1(run, bpoly)
-d2 = summary._mahalanobis_pass(run, flown.moments)
-t_passes = time.perf_counter() - t
-t = time.perf_counter()
-out = zones.landing_zones(run, flown.moments, d2, site, bpoly)
+out = zones.landing_zones(run, site, bpoly)
 t_zones = time.perf_counter() - t
-print(json.dumps({"summary_s": t_summary, "passes_s": t_passes, "zones_s": t_zones,
-                  "landings": {s: int(flown.moments[f"landing_{s}"].n) for s in out},
+def count(v):
+    m = v["zones_method"]
+    return m["n_build"] + m["n_calibrate"] if m else 0
+print(json.dumps({"summary_s": t_summary, "zones_s": t_zones,
+                  "landings": {s: count(v) for s, v in out.items()},
                   "zones": {s: [z["p"] for z in v["zones"]] for s, v in out.items()}}))
 """
 
 MEMORY = r"""
 import json, resource, sys, time, tracemalloc
 from dispersion import boundary as range_boundary, rundir
-from dispersion.stats import summary, zones
+from dispersion.stats import zones
 from dispersion.stats.clouds import boundary_enu
 run = sys.argv[1]
 site = (rundir.load_manifest(run).get("site") or {}).get("config") or {}
 bnd = boundary_enu(site)
 bpoly = range_boundary.polygon(bnd) if bnd is not None else None
-flown = summary._Pass1(run, bpoly)
-d2 = summary._mahalanobis_pass(run, flown.moments)
-moments = {k: v for k, v in flown.moments.items() if k.startswith("landing_")}
-d2 = {k: v for k, v in d2.items() if k.startswith("landing_")}
-landings = {k: int(v.n) for k, v in moments.items()}
-del flown
 import os
 rss0 = int(open("/proc/self/statm").read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 max0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -87,8 +78,10 @@ def fit(self, *a, **k):  # the peak of binning and each fit, then the peak resta
 zones.DensityGrid.fit = fit
 tracemalloc.start()
 t = time.perf_counter()
-out = zones.landing_zones(run, moments, d2, site, bpoly)
+out = zones.landing_zones(run, site, bpoly)
 dt = time.perf_counter() - t
+landings = {s: (v["zones_method"]["n_build"] + v["zones_method"]["n_calibrate"]
+                if v["zones_method"] else 0) for s, v in out.items()}
 cur, peak = tracemalloc.get_traced_memory()
 tracemalloc.stop()
 rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -169,7 +162,6 @@ def main(argv=None):
             print(f"    the run command's wall time       {command_s:8.1f} s")
         print(f"    the run's wall time (manifest)     {wall:8.1f} s")
         print(f"    summarize(run_dir)                 {t['summary_s']:8.2f} s")
-        print(f"    _Pass1 + _mahalanobis_pass         {t['passes_s']:8.2f} s")
         print(f"    landing_zones alone                {t['zones_s']:8.2f} s"
               f"   ({len(t['landings'])} scenarios, landings {t['landings']})")
         print(f"    zones / run wall time              {100 * t['zones_s'] / wall:8.2f} %"
@@ -185,18 +177,18 @@ def main(argv=None):
             print(f"    {rows:,} rows, {total:,} landings scored in {len(m['landings'])} scenarios,"
                   f" {m['zones']} zones, {m['zones_s']:.1f} s (under tracemalloc)")
             print(f"      peak traced (numpy) memory       {m['peak_traced_mb']:8.1f} MB"
-                  f"   (one float64 per landing: {total * 8 / 2**20:.1f} MB; the 11 columns"
+                  f"   (one float32 per landing: {total * 4 / 2**20:.1f} MB; the 11 columns"
                   f" it reads, held: >= {rows * 11 * 8 / 2**20:.0f} MB)")
             print(f"      of which binning and fits        {m['fit_peak_mb']:8.1f} MB   (grids, FFTs)")
             print(f"      of which scoring and outlines    {m['score_peak_mb']:8.1f} MB   (the scores)")
             print(f"      traced memory left (the result)  {m['kept_traced_mb']:8.1f} MB")
             print(f"      RSS before; high-water before    {m['rss_before_mb']:8.1f} MB; "
-                  f"{m['maxrss_before_mb']:.1f} MB (the passes)")
+                  f"{m['maxrss_before_mb']:.1f} MB (the imports)")
             print(f"      RSS high-water after             {m['maxrss_after_mb']:8.1f} MB: "
                   f"+{m['maxrss_after_mb'] - m['rss_before_mb']:.1f} MB over the start")
         (n1, p1), (n2, p2) = peaks
         print(f"    scoring's peak grows {(p2 - p1) * 2**20 / (n2 - n1):.1f} bytes per landing "
-              f"(8 = one float64 score per landing)")
+              f"(4 = one float32 score per landing)")
 
 if __name__ == "__main__":
     main()
