@@ -576,8 +576,7 @@ def landing_zones(run_dir, site_config, bpoly=None, scenarios=SCENARIOS):
     cols = (["status", "sample_id"] + [f"landing_{s}_status" for s in scenarios]
             + [f"landing_{s}_{q}_m" for s in scenarios for q in ("east", "north")])
     for step in CloudZones.PASSES:
-        live = {s: c for s, c in clouds.items() if c.reason is None
-                and (step == "moments" or c.n_all)}
+        live = {s: c for s, c in clouds.items() if c.reason is None}
         if not live:
             break
         row = 0
