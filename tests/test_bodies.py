@@ -197,7 +197,7 @@ def test_a_body_released_at_apogee_lands_as_solve_ivp_says_and_so_does_its_rocke
     c = {k: v[0] for k, v in res.columns.items()}
     assert res.status_names("payload").tolist() == ["ok"]
     t_apo, y_apo, *_ = PointMassReference(vehicle, env).apogee()
-    assert relerr(c["apogee_altitude_m"], y_apo[2]) < 1e-6  # released after it: unchanged
+    assert relerr(c["apogee_altitude_m"], y_apo[2]) < 1e-5  # released after it: unchanged
     assert c["release_payload_time_s"] == pytest.approx(c["apogee_time_s"], abs=1e-12)
     body_ref = _body_reference(vehicle, env, BODY)
     t, y, _ = body_ref.land(t_apo, y_apo, _body_chutes(BODY, BODY.deploy_altitude_m))

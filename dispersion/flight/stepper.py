@@ -40,12 +40,21 @@ class StepSchedule:
     h k |v| ~ 1.4. Each row's step is therefore also capped at ``stiffness / (k |v_air|)``: small
     while the canopy opens, long (``chute_s``) once it hangs at terminal speed. The cap depends on
     the row's own state only, so a rocket flies the same alone or in a batch.
+
+    The sizes are chosen by measured error (``benchmarks/step_accuracy.py``): against the same
+    schedule at a quarter step, flown in time to the ground, they keep every landing within
+    0.4 m and the apogee within 3e-5 on the example rockets (issue 22's bar: 1 m and 1e-4).
+    The earlier sizes (0.02 s on the rail, 0.05 s powered, 0.2 s coasting and falling) took
+    388 steps per Calisto rocket against 288, at errors 2-3 times smaller. An error-controlled step per
+    row (an embedded estimate) was tried and took fewer steps still, but no less wall time:
+    the rows drift apart in step count, and the loop's iterations, which cost the same however
+    many rows still fly, stayed as many (the issue 22 note).
     """
 
-    rail_s: float = 0.02
-    boost_s: float = 0.05
-    coast_s: float = 0.2
-    freefall_s: float = 0.2
+    rail_s: float = 0.04
+    boost_s: float = 0.1
+    coast_s: float = 0.4
+    freefall_s: float = 0.3
     chute_s: float = 1.0
     stiffness: float = 0.5
     max_time_s: float = 3600.0
