@@ -12,8 +12,10 @@ process pinned to one CPU. This script prints that ratio, and beside it:
 
 RocketPy's time is the ``Flight(...)`` call alone (rocket, motor and environment built before;
 the median of ``--rpy-repeats`` flights). dispersion's is one ``flight.fly`` call on N rockets
-(the best of ``--repeats``), sampling and writing excluded; ``benchmarks/run_throughput.py``
-times whole runs. The rockets and the RocketPy models are those of
+(the best of ``--repeats``), sampling and writing excluded; and, the figure issue 22 asks
+for, a whole ``dispersion run`` process of N rockets from the Calisto file on one worker
+(start-up, imports, inputs, nominal flight, sampling, Parquet, statistics; no report), best of
+``--repeats``, pinned to the same core. ``benchmarks/run_throughput.py`` splits a run's time. The rockets and the RocketPy models are those of
 ``benchmarks/validation/rocketpy_compare.py`` (Calisto at Spaceport America, 85 deg rail,
 still air), so the physics compared there is the physics timed here.
 
@@ -38,7 +40,9 @@ import argparse  # noqa: E402
 import dataclasses  # noqa: E402
 import datetime  # noqa: E402
 import resource  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -50,6 +54,7 @@ import rocketpy_compare as rc  # noqa: E402
 from dispersion.flight import fly  # noqa: E402
 
 INCLINATION_DEG = 85.0
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def pin_one_core() -> str:
@@ -104,6 +109,23 @@ def time_dispersion(n, repeats):
     return out
 
 
+def time_whole_run(n, repeats):
+    """Best wall seconds of a whole ``dispersion run`` process of n Calisto rockets on one
+    worker (the file's own uncertainties, its site's wind; no report): interpreter start-up,
+    imports, inputs, the nominal flight, sampling, flying, Parquet and the statistics, as a
+    user's run pays them. The child inherits this process's CPU pinning."""
+    walls = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(repeats):
+            cmd = [sys.executable, "-m", "dispersion", "run", str(ROOT / "configs/calisto.toml"),
+                   str(ROOT / "sites/spaceport-america.toml"), "-n", str(n), "--jobs", "1",
+                   "--no-report", "--seed", "1", "--out", str(Path(tmp) / str(k))]
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            walls.append(time.perf_counter() - t0)
+    return min(walls)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-n", type=int, default=10_000, help="dispersion rockets (default 10,000)")
@@ -148,6 +170,11 @@ def main(argv=None):
           f"{ref6:.3f} s / dispersion per rocket with attitude, all scenarios, "
           f"{1000 * a['s_per_rocket']:.3f} ms = {ref6 / a['s_per_rocket']:,.0f}x "
           f"(target >= 1000x, aim 2000x)")
+    whole = time_whole_run(args.n, args.repeats)
+    print(f"WHOLE PROCESS (issue 22's figure): `dispersion run configs/calisto.toml "
+          f"sites/spaceport-america.toml -n {args.n:,} --jobs 1 --no-report` (best of "
+          f"{args.repeats}) {whole:.2f} s, {1000 * whole / args.n:.3f} ms per rocket = "
+          f"{ref6 * args.n / whole:,.0f}x one RocketPy 6-DoF flight (target 2000x)")
     print(f"rockets ok: {a['ok']:,} of {args.n:,}; peak RSS "
           f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB; "
           f"whole script {time.perf_counter() - t0:.0f} s")
