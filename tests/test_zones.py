@@ -26,6 +26,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from scipy import fft as sp_fft
 from scipy import special
 from scipy import stats as sps
 
@@ -445,6 +446,61 @@ def test_build_half_is_half_and_deterministic():
         assert abs(sub.mean() - 0.5) < 4 * 0.5 / math.sqrt(sub.size)
     # no run of the design's order in one half: neighbours agree half the time
     assert abs(np.mean(half[1:] == half[:-1]) - 0.5) < 4 * 0.5 / math.sqrt(sid.size)
+
+
+# ---------------------------------------------------------------------------------------------
+# the density grid's arithmetic, made cheaper without changing its numbers (issue 22, item 3)
+
+
+def _binned_grid(cells=32, n=400, seed=5):
+    u = np.random.default_rng(seed).normal(size=(n, 2))
+    grid = zones.DensityGrid(float(np.max(np.hypot(u[:, 0], u[:, 1]))), n, cells)
+    grid.add(u)
+    return grid
+
+
+def test_lscv_is_the_sum_over_every_pair_of_bins():
+    """S(h) of the cross-validation score, summed pair by pair of bins in space: the Gaussian of
+    variance h^2 between their nodes, weighted by both counts (the padded grid is twice the
+    data's, so no pair wraps round; the sampled kernel's aliasing, exp(-pi^2 h^2 / (2 d^2)) of
+    the spectrum at its highest frequency, is below e^-44 at h >= 3 cells)."""
+    grid = _binned_grid()
+    iy, ix = np.nonzero(grid.counts)
+    w = grid.counts[iy, ix]
+    r2 = ((ix[:, None] - ix[None, :]) ** 2 + (iy[:, None] - iy[None, :]) ** 2) * grid.d**2
+
+    def s(h):
+        return float(w @ (np.exp(-r2 / (2 * h * h)) / (2 * math.pi * h * h)) @ w)
+
+    n = grid.n
+    hs = np.array([3.0, 4.0, 6.0]) * grid.d
+    self_pairs = [grid.self_terms @ (np.exp(-np.array([0.0, 1.0, 2.0]) * grid.d**2 / (2 * h * h))
+                                     / (2 * math.pi * h * h)) for h in hs]
+    want = [s(math.sqrt(2.0) * h) / n**2 - 2.0 * (s(h) - d) / (n * (n - 1))
+            for h, d in zip(hs, self_pairs)]
+    assert grid.lscv(hs) == pytest.approx(want, rel=1e-9)
+
+
+@pytest.mark.parametrize("cells", [32, 37])
+def test_the_grids_transforms_are_scipys_bit_for_bit(cells):
+    """The forward transform skips the rows that are all zero and the inverse the rows it
+    crops, yet both give scipy.fft.rfft2's and irfft2's numbers exactly (a power of two or
+    not), and the transfer function mirrored over -f_y is the one computed everywhere."""
+    rng = np.random.default_rng(3)
+    a = np.zeros((cells, cells))
+    a[5:19, 2:30] = rng.random((14, 28)) * (rng.random((14, 28)) < 0.4)
+    m = 2 * cells
+    spec = zones._rfft2_padded(a, m)
+    assert np.array_equal(spec, sp_fft.rfft2(a, s=(m, m)))
+    assert np.array_equal(zones._rfft2_padded(np.zeros_like(a), m), np.zeros_like(spec))
+    product = spec * rng.random(spec.shape)
+    assert np.array_equal(zones._irfft2_cropped(product, m, cells),
+                          sp_fft.irfft2(product, s=(m, m))[:cells, :cells])
+    grid = _binned_grid(cells)
+    _, f2 = grid._spectrum()
+    h = 2.5 * grid.d
+    assert np.array_equal(grid._transfer(f2, h),
+                          np.exp(-2.0 * math.pi**2 * h * h * f2) / (grid.d * grid.d))
 
 
 # ---------------------------------------------------------------------------------------------

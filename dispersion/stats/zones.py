@@ -43,7 +43,6 @@ outline is the grid's: it differs from the exact level set by less than a grid c
 (``zones_method.cell_m``).
 """
 
-import functools
 import math
 
 import contourpy
@@ -203,23 +202,32 @@ class DensityGrid:
 
     def _spectrum(self):
         m = 2 * self.cells
-        spec = sp_fft.rfft2(self.counts, s=(m, m))
+        spec = _rfft2_padded(self.counts, m)
         fy = np.fft.fftfreq(m, self.d)[:, None]
         fx = np.fft.rfftfreq(m, self.d)[None, :]
         return spec, fx * fx + fy * fy
 
     def _transfer(self, f2, h):
-        """The Gaussian kernel's discrete transfer function (per unit area of a cell)."""
-        return np.exp(-2.0 * math.pi**2 * h * h * f2) / (self.d * self.d)
+        """The Gaussian kernel's discrete transfer function (per unit area of a cell), on the
+        (m, m // 2 + 1) spectrum's grid of squared frequencies ``f2``: computed on the rows of
+        f_y >= 0 and the Nyquist row, and mirrored (f_y and -f_y are exact negatives)."""
+        m = f2.shape[0]
+        half = m // 2 + 1
+        t = np.empty_like(f2)
+        t[:half] = np.exp(-2.0 * math.pi**2 * h * h * f2[:half]) / (self.d * self.d)
+        t[half:] = t[1:m - half + 1][::-1]
+        return t
 
     def lscv(self, h_values, spec=None):
         """Least-squares cross-validation score of each bandwidth (binned, Parseval).
 
         LSCV(h) = int f^2 - 2/n sum_i f_-i(X_i) = S(h sqrt 2)/n^2 - 2 (S(h) - D(h))/(n (n-1)),
-        S(h) = sum_ij K_h(X_i - X_j) on the bins, D(h) the binned self-pairs i = j. The kernel's
-        transfer function depends on the frequency only through k_x^2 + k_y^2 (an integer on
-        the padded grid), so the power spectrum is summed by that integer once and each
-        bandwidth costs one pass over the distinct values.
+        S(h) = sum_ij K_h(X_i - X_j) on the bins, D(h) the binned self-pairs i = j. S(h) is the
+        power spectrum P of the counts weighted by the kernel's transfer function, which is
+        separable, exp(-2 pi^2 h^2 (f_x^2 + f_y^2)) = g_h(f_x) g_h(f_y): S(h) = g_h(f_y)^T P
+        g_h(f_x), every bandwidth (and its sqrt 2 multiple) in one matrix product. The scores
+        only choose the bandwidth (their rounding, ~1e-15 of them, is far below the gaps
+        between the bandwidths tried).
         """
         if spec is None:
             spec = self._spectrum()
@@ -227,24 +235,18 @@ class DensityGrid:
         m = 2 * self.cells
         power = c_hat.real**2 + c_hat.imag**2
         power[:, 1:-1] *= 2.0  # the rfft's half spectrum stands for both halves
-        by_k2 = np.bincount(_k2_index(m), weights=power.ravel())
-        k2 = np.flatnonzero(by_k2)  # ascending
-        pw = by_k2[k2]
-        f2 = k2 / (m * self.d) ** 2
+        h = np.asarray(h_values, dtype=float)
+        both = np.concatenate([h, math.sqrt(2.0) * h])[:, None]
+        a = -2.0 * math.pi**2 * both * both
+        gx = np.exp(a * np.fft.rfftfreq(m, self.d) ** 2)  # (2k, m // 2 + 1)
+        gy = np.exp(a * np.fft.fftfreq(m, self.d) ** 2)  # (2k, m)
+        s = np.einsum("ky,ky->k", gy, gx @ power.T) / (self.d * self.d * m * m)
+        s1, s2 = s[:h.size], s[h.size:]
         n = max(self.n, 2)
-
-        def s_of(h):  # terms below exp(-40) of the largest are left out
-            j = int(np.searchsorted(f2, 40.0 / (2.0 * math.pi**2 * h * h)))
-            return float(pw[:j] @ self._transfer(f2[:j], h)) / (m * m)
-
-        out = []
-        for h in h_values:
-            s1, s2 = s_of(h), s_of(math.sqrt(2.0) * h)
-            k = np.exp(-np.array([0.0, self.d**2, 2.0 * self.d**2]) / (2 * h * h)) / (
-                2 * math.pi * h * h)
-            diag = float(self.self_terms @ k)
-            out.append(s2 / n**2 - 2.0 * (s1 - diag) / (n * (n - 1)))
-        return np.array(out)
+        k = np.exp(-np.array([0.0, self.d**2, 2.0 * self.d**2])[None, :] / (2 * h[:, None]**2)) / (
+            2 * math.pi * h[:, None]**2)
+        diag = k @ self.self_terms
+        return s2 / n**2 - 2.0 * (s1 - diag) / (n * (n - 1))
 
     def fit(self, h=None, adaptive=True):
         """Choose the bandwidth (cross-validation unless ``h`` is given) and smooth.
@@ -283,7 +285,7 @@ class DensityGrid:
                 for c in used:
                     part = np.where((cls == c) & (self.counts > 0), self.counts, 0.0)
                     hc = float(np.clip(self.h * math.exp(c * step), self.d, m * self.d / 16.0))
-                    total += sp_fft.rfft2(part, s=(m, m)) * self._transfer(f2, hc)
+                    total += _rfft2_padded(part, m) * self._transfer(f2, hc)
                 f = self._smooth(total)
                 self.adaptive = {"rule": "Abramson square-root law, pilot the fixed-h estimate",
                                  "classes": int(used.size),
@@ -295,7 +297,7 @@ class DensityGrid:
     def _smooth(self, product):
         """Counts per node smoothed: the inverse FFT of spectrum x transfer, cropped."""
         m = 2 * self.cells
-        return sp_fft.irfft2(product * self.d**2, s=(m, m))[: self.cells, : self.cells]
+        return _irfft2_cropped(product * self.d**2, m, self.cells)
 
     def score(self, u):
         """The density (per whitened unit area) at points (k, 2): bilinear; 0 beyond the grid."""
@@ -326,12 +328,26 @@ class DensityGrid:
         return geom.buffer(tol / math.cos(math.pi / 16), quad_segs=4)
 
 
-@functools.lru_cache(maxsize=2)
-def _k2_index(m):
-    """k_x^2 + k_y^2 of every bin of an (m, m // 2 + 1) rfft2 spectrum, flattened."""
-    ky = np.fft.fftfreq(m, 1.0 / m).astype(np.int64)[:, None]
-    kx = np.arange(m // 2 + 1, dtype=np.int64)[None, :]
-    return (kx * kx + ky * ky).ravel()
+def _rfft2_padded(a, m):
+    """``scipy.fft.rfft2(a, s=(m, m))`` pass by pass, as scipy makes it (the rows' real
+    transforms, then the columns'), with the rows' pass only over the band of rows of ``a``
+    that are not all zero: the same numbers, in a third to a quarter of the time here (the
+    zero padding and the empty rows of a sparse grid are most of the rows)."""
+    rows = np.flatnonzero(np.any(a != 0.0, axis=1))
+    out = np.zeros((m, m // 2 + 1), dtype=complex)
+    if rows.size:
+        r0, r1 = int(rows[0]), int(rows[-1]) + 1
+        out[r0:r1] = sp_fft.rfft(a[r0:r1], n=m, axis=1)
+    return sp_fft.fft(out, axis=0, overwrite_x=True)
+
+
+def _irfft2_cropped(spec, m, cells):
+    """``scipy.fft.irfft2(spec, s=(m, m))[:cells, :cells]`` pass by pass, as scipy makes it
+    (the columns' complex transforms, then the rows' real ones), with the rows' pass only over
+    the ``cells`` rows kept, unscaled, and then the one factor 1 / m^2 scipy applies: the same
+    numbers in about a third of the time here."""
+    cols = sp_fft.ifft(spec, axis=0, norm="forward")[:cells]
+    return sp_fft.irfft(cols, n=m, axis=1, norm="forward")[:, :cells] * (1.0 / (m * m))
 
 
 def _polygons(geom):
