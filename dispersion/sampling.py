@@ -20,7 +20,6 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy import special
 
 from dispersion.config import Distribution, physical_bounds
 
@@ -34,6 +33,15 @@ def _qmc():
     from scipy.stats import qmc  # delayed: scipy.stats costs a second of start-up
 
     return qmc
+
+
+def _special():
+    """scipy.special, imported on the first draw: importing it (scipy's array-API layer, which
+    loads numpy.testing and numpy.f2py) costs a third of a second of start-up that ``fly``,
+    ``check`` and ``--version`` never use."""
+    from scipy import special  # delayed: a third of a second of start-up, for the draws only
+
+    return special
 
 
 def unit_design(sampler: str, n: int, d: int, rng: np.random.Generator) -> np.ndarray:
@@ -75,6 +83,7 @@ def _log1mexp(d):
 def _log_normal_mass(a, b):
     """log(Phi(b) - Phi(a)) for a < b, in the tail where it is accurate: from log Phi on the
     left of 0, by symmetry on the right, and 1 - Phi(a) - Phi(-b) across it."""
+    special = _special()
     a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
     out = np.empty(a.shape)
     left, right = b <= 0, a > 0
@@ -97,6 +106,7 @@ def truncated_normal_ppf(u, a, b):
     scipy.stats.truncnorm (its ppf agrees to a few ulps, ``tests/test_sampling.py``), without
     importing scipy.stats.
     """
+    special = _special()
     u, a, b = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(a, dtype=float),
                                   np.asarray(b, dtype=float))
     out = np.empty(u.shape)
@@ -126,7 +136,7 @@ def inverse_cdf(dist: Distribution, nominal: float, u: np.ndarray) -> np.ndarray
     a = -np.inf if dist.low is None else (dist.low - mean) / dist.std
     b = np.inf if dist.high is None else (dist.high - mean) / dist.std
     if np.isinf(a) and np.isinf(b):
-        return mean + dist.std * special.ndtri(u)
+        return mean + dist.std * _special().ndtri(u)
     x = mean + dist.std * truncated_normal_ppf(u, a, b)
     # ppf rounding can land an ulp outside the window; the bounds are a promise
     return np.clip(x, -np.inf if dist.low is None else dist.low,

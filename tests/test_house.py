@@ -227,3 +227,55 @@ def test_the_readmes_example_paths_exist():
     missing = sorted(p for p in paths if not Path(p).name.startswith("my-")
                      and not (ROOT / p).exists())
     assert missing == []
+
+
+# What a command imports (issue 22, item 3): each imports only what it uses. matplotlib is for
+# the reports alone; pandas for `fly --out` and weather members; scipy.fft and contourpy for a
+# summary's zones; scipy.special for the draws and the bounds (its import, scipy's array-API
+# layer loading numpy.testing and numpy.f2py, is a third of a second); scipy.stats for lhs and
+# sobol.
+
+SUMMARY_ONLY = ("matplotlib", "pandas", "scipy.fft", "contourpy", "scipy.stats")
+
+
+def _loaded_after(code, *heavy):
+    """Which of the modules ``heavy`` are in sys.modules after ``code`` has run, quietly, in a
+    new interpreter."""
+    probe = ("import contextlib, io, sys\nwith contextlib.redirect_stdout(io.StringIO()), "
+             "contextlib.redirect_stderr(io.StringIO()):\n"
+             + "".join(f"    {line}\n" for line in code.splitlines())
+             + f"print(' '.join(m for m in {heavy!r} if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True,
+                          text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout.split()
+
+
+def test_a_plain_import_of_the_cli_loads_no_plotting_and_no_summary_only_library():
+    assert _loaded_after("import dispersion.cli", *SUMMARY_ONLY) == []
+
+
+def test_the_engine_and_the_sampler_import_without_scipy():
+    assert _loaded_after("import dispersion.flight, dispersion.sampling, dispersion.config",
+                         "scipy", "scipy.special", "scipy.fft") == []
+
+
+def test_fly_loads_no_plotting_and_no_summary_only_library():
+    assert _loaded_after("from dispersion import cli\ncli.main(['fly'])", *SUMMARY_ONLY) == []
+
+
+def test_a_run_without_its_report_loads_no_plotting(tmp_path):
+    code = ("from dispersion import cli\n"
+            f"cli.main(['run', '-n', '20', '--no-report', '--out', {str(tmp_path)!r}])")
+    assert _loaded_after(code, "matplotlib", "scipy.stats") == []
+
+
+def test_the_import_probes_can_fail():
+    """The delayed imports do come on first use (a draw, a density fit), and the probe sees
+    them."""
+    assert _loaded_after("import numpy as np\nfrom dispersion import config, sampling\n"
+                         "sampling.inverse_cdf(config.Distribution('x', 'normal', std=1.0), "
+                         "0.0, np.array([0.5]))", "scipy.special") == ["scipy.special"]
+    assert _loaded_after("import numpy as np\nfrom dispersion.stats import zones\n"
+                         "zones.zones_from_points(*np.random.default_rng(0).normal(size=(2, "
+                         "400)))", *SUMMARY_ONLY) == ["scipy.fft", "contourpy"]

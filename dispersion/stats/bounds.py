@@ -18,8 +18,6 @@ scenarios, so it is left out of the body's bound instead of being counted as out
 
 import math
 
-from scipy import special
-
 from dispersion import rundir
 from dispersion.flight.state import NOT_RELEASED as _NOT_RELEASED_CODE
 from dispersion.flight.state import STATUS_NAMES
@@ -57,6 +55,9 @@ def clopper_pearson_upper(k, n, confidence=0.95):
     n = int(n)
     if n <= 0 or k >= n:
         return 1.0
+    # delayed: scipy.special's import is a third of a second that `fly` and `--version` skip
+    from scipy import special
+
     return float(special.betaincinv(k + 1, n - k, confidence))  # the Beta(k+1, n-k) quantile
 
 

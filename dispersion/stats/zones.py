@@ -45,11 +45,8 @@ outline is the grid's: it differs from the exact level set by less than a grid c
 
 import math
 
-import contourpy
 import numpy as np
 import shapely
-from scipy import fft as sp_fft
-from scipy import special
 from shapely.geometry.polygon import orient
 
 from dispersion import boundary as range_boundary
@@ -103,6 +100,8 @@ def wilks_rank(m, p, confidence=ZONE_CONFIDENCE):
     """
     if m < 1:
         return 0, None
+    from scipy import special  # delayed: as scipy.fft (:func:`_fft`), for a summary only
+
     k = np.arange(1, m + 1)
     conf = special.betainc(k, m - k + 1, 1.0 - p)
     good = np.flatnonzero(conf >= confidence)
@@ -310,6 +309,8 @@ class DensityGrid:
 
     def region(self, level):
         """The region {f >= level} as a shapely (Multi)Polygon in whitened coordinates."""
+        import contourpy  # delayed: the outlines alone use it (a summary, not `fly` or `check`)
+
         axis = self.lo + self.d * np.arange(self.cells)
         gen = contourpy.contour_generator(axis, axis, self.f, name="serial",
                                           fill_type=contourpy.FillType.OuterOffset)
@@ -328,17 +329,27 @@ class DensityGrid:
         return geom.buffer(tol / math.cos(math.pi / 16), quad_segs=4)
 
 
+def _fft():
+    """scipy.fft, imported by the first density fit: importing scipy.fft or scipy.special
+    (scipy's array-API layer, which loads numpy.testing and numpy.f2py) costs a third of a
+    second of start-up that ``fly``, ``check`` and ``--version`` never use."""
+    from scipy import fft  # delayed: a third of a second of start-up, for a summary only
+
+    return fft
+
+
 def _rfft2_padded(a, m):
     """``scipy.fft.rfft2(a, s=(m, m))`` pass by pass, as scipy makes it (the rows' real
     transforms, then the columns'), with the rows' pass only over the band of rows of ``a``
     that are not all zero: the same numbers, in a third to a quarter of the time here (the
     zero padding and the empty rows of a sparse grid are most of the rows)."""
+    fft = _fft()
     rows = np.flatnonzero(np.any(a != 0.0, axis=1))
     out = np.zeros((m, m // 2 + 1), dtype=complex)
     if rows.size:
         r0, r1 = int(rows[0]), int(rows[-1]) + 1
-        out[r0:r1] = sp_fft.rfft(a[r0:r1], n=m, axis=1)
-    return sp_fft.fft(out, axis=0, overwrite_x=True)
+        out[r0:r1] = fft.rfft(a[r0:r1], n=m, axis=1)
+    return fft.fft(out, axis=0, overwrite_x=True)
 
 
 def _irfft2_cropped(spec, m, cells):
@@ -346,8 +357,9 @@ def _irfft2_cropped(spec, m, cells):
     (the columns' complex transforms, then the rows' real ones), with the rows' pass only over
     the ``cells`` rows kept, unscaled, and then the one factor 1 / m^2 scipy applies: the same
     numbers in about a third of the time here."""
-    cols = sp_fft.ifft(spec, axis=0, norm="forward")[:cells]
-    return sp_fft.irfft(cols, n=m, axis=1, norm="forward")[:, :cells] * (1.0 / (m * m))
+    fft = _fft()
+    cols = fft.ifft(spec, axis=0, norm="forward")[:cells]
+    return fft.irfft(cols, n=m, axis=1, norm="forward")[:, :cells] * (1.0 / (m * m))
 
 
 def _polygons(geom):
