@@ -74,11 +74,14 @@ def main(argv=None):
     ap.add_argument("--case", action="append", choices=sorted(CASES))
     for name in ("rail", "boost", "coast", "freefall", "chute"):
         ap.add_argument(f"--{name}", type=float, help=f"{name}_s [s]")
+    ap.add_argument("--cell", type=float, help="cell_m, the height quadrature's cell [m]")
     ap.add_argument("--pitch", type=float)
     ap.add_argument("--settled-pitch", type=float)
     args = ap.parse_args(argv)
     change = {f"{k}_s": getattr(args, k) for k in ("rail", "boost", "coast", "freefall", "chute")
               if getattr(args, k) is not None}
+    if args.cell is not None:
+        change["cell_m"] = args.cell
     if args.pitch is not None:
         change["pitch"] = args.pitch
     if args.settled_pitch is not None:

@@ -33,7 +33,6 @@ scenario's upper bound under p0, NO-GO any scenario's lower bound over it, each 
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import betaln
 
 #: Error probability of a decision (95 % confidence). [-]
 ALPHA = 0.05
@@ -59,6 +58,7 @@ def log_mixture_ratio(k, n, p, a, b):
     with np.errstate(divide="ignore", invalid="ignore"):
         logl = np.where(k > 0, k * np.log(p), 0.0) + np.where(n - k > 0, (n - k) * np.log1p(-p),
                                                               0.0)
+    from scipy.special import betaln  # delayed: scipy.special's import is a third of a second
     return betaln(a + k, b + n - k) - betaln(a, b) - logl
 
 

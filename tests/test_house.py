@@ -252,7 +252,7 @@ def _loaded_after(code, *heavy):
 
 
 def test_a_plain_import_of_the_cli_loads_no_plotting_and_no_summary_only_library():
-    assert _loaded_after("import dispersion.cli", *SUMMARY_ONLY) == []
+    assert _loaded_after("import dispersion.cli", *SUMMARY_ONLY, "scipy.special") == []
 
 
 def test_the_engine_and_the_sampler_import_without_scipy():
