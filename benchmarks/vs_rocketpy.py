@@ -114,16 +114,20 @@ def time_whole_run(n, repeats):
     worker (the file's own uncertainties, its site's wind; no report): interpreter start-up,
     imports, inputs, the nominal flight, sampling, flying, Parquet and the statistics, as a
     user's run pays them. The child inherits this process's CPU pinning."""
+    # bytecode cached, as in an installed package (some hosts set PYTHONDONTWRITEBYTECODE);
+    # the first, small run writes it
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     walls = []
     with tempfile.TemporaryDirectory() as tmp:
-        for k in range(repeats):
+        for k, rockets in enumerate([10] + [n] * repeats):
             cmd = [sys.executable, "-m", "dispersion", "run", str(ROOT / "configs/calisto.toml"),
-                   str(ROOT / "sites/spaceport-america.toml"), "-n", str(n), "--jobs", "1",
+                   str(ROOT / "sites/spaceport-america.toml"), "-n", str(rockets), "--jobs", "1",
                    "--no-report", "--seed", "1", "--out", str(Path(tmp) / str(k))]
             t0 = time.perf_counter()
-            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           env=env)
             walls.append(time.perf_counter() - t0)
-    return min(walls)
+    return min(walls[1:])
 
 
 def main(argv=None):
