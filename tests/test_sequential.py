@@ -29,9 +29,19 @@ def _first_decision(go, nogo):
     return np.where(decided, np.where(go[rows, first], "go", "no-go"), None)
 
 
+def _bounds(k, n):
+    """``sequential.confidence_sequence(k, n, 0.05, P0)`` of every stream at every look, each
+    (k, n) pair computed once: the bounds are elementwise (a fixed number of bisection steps
+    per entry), and the STREAMS x LOOKS counts hold only a few thousand distinct pairs."""
+    pairs, inverse = np.unique(np.stack([k.ravel(), n.ravel()]), axis=1, return_inverse=True)
+    lower, upper = sequential.confidence_sequence(pairs[0], pairs[1], 0.05, P0)
+    inverse = inverse.ravel()
+    return lower[inverse].reshape(k.shape), upper[inverse].reshape(k.shape)
+
+
 def _error_rate(p, seed, wrong):
     k, n = _streams(p, seed)
-    lower, upper = sequential.confidence_sequence(k, n, 0.05, P0)
+    lower, upper = _bounds(k, n)
     verdict = _first_decision(upper < P0, lower > P0)
     return float(np.mean(verdict == wrong)), verdict
 
