@@ -281,13 +281,10 @@ def test_margin_never_increases_as_the_ellipse_grows():
 # summary: boundary_margin_m
 
 
-def test_summary_margins_of_a_real_run(tmp_path, capsys):
-    out = tmp_path / "runs"
-    assert cli.main(["run", "-n", "24", "--chunk-size", "12", "--seed", "3", "--out", str(out),
-                     "--run-id", "r", "--no-report"]) == 0
-    capsys.readouterr()
-    summary = json.loads((out / "r" / "summary.json").read_text())
-    manifest = json.loads((out / "r" / "manifest.json").read_text())
+def test_summary_margins_of_a_real_run(default_run):
+    # conftest's session run of the embedded default: 30 rockets in two chunks, read only
+    summary = json.loads((default_run / "summary.json").read_text())
+    manifest = json.loads((default_run / "manifest.json").read_text())
     bnd = stats.boundary_enu(manifest["site"]["config"])
     poly = shapely.Polygon(np.column_stack(bnd))
     checked = 0

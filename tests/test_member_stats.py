@@ -478,22 +478,12 @@ def test_each_time_step_gets_its_own_verdict(member_run, tmp_path):
     assert "this time step alone" not in report.write_report(run, other, exports=False).read_text()
 
 
-def test_wind_time_picks_the_nominal_member_and_the_report_says_so(tmp_path):
+def test_wind_time_picks_the_nominal_member_and_the_report_says_so(members_run):
     """End to end: --wind-time with --wind-members flies the named hour as the nominal flight
-    (runner.load_inputs through members.nominal), and the report names it and what chose it."""
-    from pathlib import Path
-
-    from conftest_post import site_file
-    weather = Path(__file__).parent / "data" / "weather" / "euroc_2023_all_windows.nc"
-    lat, lon = 39.3897, -8.288964
-    site = site_file(tmp_path, extra=f"[range]\nboundary_deg = [[{lat + 0.1}, {lon - 0.1}], [{lat + 0.1}, "
-                                     f"{lon + 0.1}], [{lat - 0.1}, {lon + 0.1}], [{lat - 0.1}, {lon - 0.1}]]\n")
-    rocket = Path(__file__).resolve().parents[1] / "configs" / "calisto.toml"
-    assert cli.main(["run", str(rocket), str(site), "-n", "8", "--chunk-size", "8", "--seed", "2",
-                     "--out", str(tmp_path / "runs"), "--run-id", "w", "--wind", str(weather),
-                     "--wind-members", "--wind-window", "2023-10-13T08:00Z/2023-10-13T11:00Z",
-                     "--wind-time", "2023-10-13T10:00Z"]) == 0
-    run = tmp_path / "runs" / "w"
+    (runner.load_inputs through members.nominal), and the report names it and what chose it.
+    conftest's session run: Calisto at Ponte de Sor (a range 0.1 deg around the pad), the four
+    hourly steps 08:00-11:00Z as members, ``--wind-time 2023-10-13T10:00Z``, 24 rockets."""
+    run = members_run
     manifest = json.loads((run / "manifest.json").read_text())
     assert manifest["wind"]["members"]["nominal"] == "2023-10-13T10:00:00Z"
     assert manifest["wind"]["weather"]["time"] == "2023-10-13T10:00:00Z"  # the nominal flight's
@@ -503,4 +493,4 @@ def test_wind_time_picks_the_nominal_member_and_the_report_says_so(tmp_path):
     assert ("Nominal flight: <b>2023-10-13T10:00:00Z</b>, chosen by <code>--wind-time</code> "
             "2023-10-13T10:00:00Z.") in box
     assert "<td class='l'>2023-10-13T10:00:00Z (nominal)</td>" in text
-    assert "Each time step on its own rockets: 0 of 4 GO" in box  # 2 rockets each: too few
+    assert "Each time step on its own rockets: 0 of 4 GO" in box  # 6 rockets each: too few

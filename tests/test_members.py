@@ -12,6 +12,7 @@ profile, looked up by its member index.
 
 import dataclasses
 import json
+import shutil
 from pathlib import Path
 
 import netCDF4
@@ -132,10 +133,9 @@ def test_members_run_is_independent_of_jobs_and_records_the_member(tmp_path):
 # the sets and their record
 
 
-def test_manifest_records_members_and_their_envelope(tmp_path):
-    code, run_dir = run_cli(tmp_path, "--wind", EUROC23, "--wind-members", "--wind-window",
-                            WINDOW, "--wind-time", "2023-10-13T10:00Z")
-    assert code == 0
+def test_manifest_records_members_and_their_envelope(members_run):
+    # conftest's session run: the members of WINDOW, the nominal flight at 10:00 (read only)
+    run_dir = members_run
     man = json.loads((run_dir / "manifest.json").read_text())
     block = man["wind"]["members"]
     assert block["kind"] == "time" and block["count"] == 4
@@ -274,9 +274,9 @@ def test_bad_member_requests_exit_2_and_write_nothing(tmp_path, capsys, extra, m
     assert not (tmp_path / "runs").exists()
 
 
-def test_resume_keeps_the_members_and_refuses_others(tmp_path, capsys):
-    code, run_dir = run_cli(tmp_path, "--wind", EUROC23, "--wind-members", "--wind-window", WINDOW)
-    assert code == 0
+def test_resume_keeps_the_members_and_refuses_others(members_run, tmp_path, capsys):
+    # a copy of conftest's session run of the members of WINDOW (three chunks of 8)
+    run_dir = Path(shutil.copytree(members_run, tmp_path / "runs" / "r"))
     before = table(run_dir)
     part = sorted((run_dir / "samples").glob("part-*.parquet"))[1]
     part.unlink()

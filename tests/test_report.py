@@ -261,17 +261,12 @@ def test_a_scenario_with_failed_descents_says_so(tmp_path):
     assert text.count("rockets have no landing in this scenario") == 1
 
 
-def test_report_shows_the_static_margin_of_the_attitude_model(tmp_path):
+def test_report_shows_the_static_margin_of_the_attitude_model(real_run):
     """SPEC 3.5: the officer sees the static margin; the embedded rocket flies the attitude
     model, and its nominal margin is the manifest's."""
-    from dispersion import cli
-
-    assert cli.main(["run", "-n", "4", "--seed", "1", "--out", str(tmp_path),
-                     "--run-id", "m"]) == 0
-    run = tmp_path / "m"
-    margin = json.loads((run / "manifest.json").read_text())["nominal"]["rail_exit_stability_cal"]
+    _, manifest, text = real_run
+    margin = manifest["nominal"]["rail_exit_stability_cal"]
     assert 1.0 < margin < 10.0
-    text = (run / "report.html").read_text()
     assert f"Static margin</td><td>{margin:.2f} calibers at rail exit" in text
     assert f"Nominal static margin at rail exit: {margin:.2f} calibers" in text
 
@@ -286,12 +281,10 @@ HOSTILE = "<img src=x onerror=alert(1)>&"
 
 
 @pytest.fixture(scope="module")
-def real_run(tmp_path_factory):
-    from dispersion import cli
-
-    out = tmp_path_factory.mktemp("real")
-    assert cli.main(["run", "-n", "30", "--seed", "3", "--out", str(out), "--run-id", "r"]) == 0
-    run = out / "r"
+def real_run(default_run):
+    """conftest's session run of the embedded default (30 rockets, report included): read only,
+    the tests that change it copy it."""
+    run = default_run
     return run, json.loads((run / "manifest.json").read_text()), (run / "report.html").read_text()
 
 

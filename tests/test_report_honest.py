@@ -16,11 +16,10 @@ from dispersion.report import figures
 
 
 @pytest.fixture(scope="module")
-def demo_run(tmp_path_factory):
-    """The embedded demonstration inputs (thesis rocket at Aksaray: a 4 m/s power law at 10 m)."""
-    out = tmp_path_factory.mktemp("demo")
-    assert cli.main(["run", "-n", "20", "--seed", "3", "--out", str(out), "--run-id", "d"]) == 0
-    run = out / "d"
+def demo_run(default_run):
+    """The embedded demonstration inputs (thesis rocket at Aksaray: a 4 m/s power law at 10 m):
+    conftest's session run (30 rockets, report included), read only; the tests copy it."""
+    run = default_run
     return (run, json.loads((run / "manifest.json").read_text()),
             json.loads((run / "summary.json").read_text()), (run / "report.html").read_text())
 
