@@ -327,14 +327,20 @@ def test_resume_takes_files_size_chunks_and_sampler_from_the_manifest(tmp_path, 
     pd.testing.assert_frame_equal(frame(whole), frame(cut), check_exact=True)
 
 
-def test_resume_refuses_a_run_started_by_other_code(tmp_path):
-    run = run_cli(tmp_path, "-n", 20, "--chunk-size", 10, "--seed", 1, "--run-id", "old")
+def _copy_of_base(base, tmp_path):
+    """A copy of the module's base run (same run id) under tmp_path, to change and resume."""
+    return Path(shutil.copytree(base, tmp_path / base.name))
+
+
+def test_resume_refuses_a_run_started_by_other_code(base, tmp_path):
+    run = _copy_of_base(base, tmp_path)
     m = manifest(run)
     assert m["code_sha256"] == runner.code_digest()
     m["code_sha256"] = "0" * 64
     (run / "manifest.json").write_text(json.dumps(m))
     (run / "samples" / "part-00001.parquet").unlink()
-    code = cli.main(["run", "--resume", "--run-id", "old", "--out", str(tmp_path), "--no-report"])
+    code = cli.main(["run", "--resume", "--run-id", "base", "--out", str(tmp_path),
+                     "--no-report"])
     assert code == 2
     assert not (run / "samples" / "part-00001.parquet").exists()
 
@@ -440,16 +446,16 @@ def test_resume_refuses_a_run_when_one_byte_of_the_code_changed(tmp_path):
     assert len(parts(run)) == 2 and manifest(run)["complete"] is True
 
 
-def test_a_run_being_written_cannot_be_resumed_by_another_process(tmp_path, capsys):
+def test_a_run_being_written_cannot_be_resumed_by_another_process(base, tmp_path, capsys):
     import fcntl
 
-    run = run_cli(tmp_path, "-n", 20, "--chunk-size", 10, "--seed", 1, "--run-id", "busy")
+    run = _copy_of_base(base, tmp_path)
     (run / "samples" / "part-00001.parquet").unlink()
     with open(run / ".lock", "a") as fh:  # what a live `dispersion run` holds
         fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        code = cli.main(["run", "--resume", "--run-id", "busy", "--out", str(tmp_path)])
+        code = cli.main(["run", "--resume", "--run-id", "base", "--out", str(tmp_path)])
     assert code == 2 and "another process is writing this run" in capsys.readouterr().err
-    assert cli.main(["run", "--resume", "--run-id", "busy", "--out", str(tmp_path),
+    assert cli.main(["run", "--resume", "--run-id", "base", "--out", str(tmp_path),
                      "--no-report"]) == 0
 
 
