@@ -56,9 +56,26 @@ def sites(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def still(sites):
+def _still_aimed(sites):
+    """aim.aim in still air, and the wind weighting it flew on the way (kept, not flown again)."""
     inputs = runner.load_inputs(None, sites["still"])
-    return inputs, aim.aim(inputs)
+    flown, weighting = [], aim.weighting
+
+    def keep(*args):
+        flown.append(weighting(*args))
+        return flown[-1]
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(aim, "weighting", keep)
+        r = aim.aim(inputs)
+    (w,) = flown
+    return inputs, r, w
+
+
+@pytest.fixture(scope="module")
+def still(_still_aimed):
+    inputs, r, _ = _still_aimed
+    return inputs, r
 
 
 @pytest.fixture(scope="module")
@@ -107,10 +124,9 @@ def test_still_air_has_no_wind_effect_and_keeps_the_site_setting(still):
     assert sum(layer["weight"] for layer in r["layers"]) == pytest.approx(1.0)
 
 
-def test_layer_effects_add_up_to_a_uniform_wind(sites):
+def test_layer_effects_add_up_to_a_uniform_wind(_still_aimed):
     """The layers' winds sum to a uniform 1 m/s; to first order, so do their effects."""
-    inputs = runner.load_inputs(None, sites["still"])
-    w = aim.weighting(inputs.vehicle, inputs.env)
+    inputs, _, w = _still_aimed  # aim.weighting(inputs.vehicle, inputs.env) of still air
     uniform = dataclasses.replace(aim.still_air(inputs.env), wind=wind.constant(1.0, 270.0))
     res = flight.fly(inputs.vehicle, uniform, n=1)  # 1 m/s from the west at every height
     for s in inputs.vehicle.scenarios:
