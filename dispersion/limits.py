@@ -411,12 +411,21 @@ def build_result(inputs, plan: Plan, run_id: str, directions, speeds, cells: lis
     }
 
 
+def _column(values: list, dtype) -> pa.Array:
+    """A column of the table from Python values, None as null."""
+    if dtype is str:
+        names = list(dict.fromkeys(values))
+        return rundir.to_arrow(np.array([names.index(v) for v in values], dtype=np.int32), names)
+    valid = np.array([v is not None for v in values], dtype=bool)
+    data = np.array([0 if v is None else v for v in values], dtype=dtype)
+    return rundir.to_arrow(data, valid=None if valid.all() else valid)
+
+
 def _table(result: dict) -> pa.Table:
     cols = {k: [e[k] for e in result["cells"]] for k in CELL_KEYS}
-    types = {"scenario": pa.string(), "n": pa.int64(), "outside_count": pa.int64(),
-             "go": pa.bool_()}
-    arrays = {k: pa.array(v, type=types.get(k, pa.float64())) for k, v in cols.items()}
-    arrays["bound"] = pa.array([result["bound"]] * len(result["cells"]), type=pa.string())
+    types = {"scenario": str, "n": np.int64, "outside_count": np.int64, "go": np.bool_}
+    arrays = {k: _column(v, types.get(k, np.float64)) for k, v in cols.items()}
+    arrays["bound"] = _column([result["bound"]] * len(result["cells"]), str)
     meta = {"dispersion.run_id": result["run_id"], "dispersion.version": __version__,
             "dispersion.units": json.dumps(UNITS)}
     return pa.table(arrays).replace_schema_metadata(meta)

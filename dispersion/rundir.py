@@ -40,6 +40,7 @@ from dispersion.errors import ConfigError
 __all__ = [
     "MANIFEST", "SAMPLES", "PART", "ATTEMPT", "INPUTS", "MEMBER_COLUMN", "RUN_ID", "BATCH_ROWS",
     "DamagedRun", "check_run_id", "load_manifest", "sample_files", "iter_batches", "parts_have",
+    "to_arrow", "to_numpy",
     "is_text_column", "json_clean", "atomic_write_bytes", "atomic_write_text", "write_json",
     "write_part", "run_lock", "attempts", "clear_attempts", "file_sha256", "part_problem",
     "verify_parts", "resume_command", "damage_remedy", "damage_advice", "require_intact",
@@ -154,17 +155,112 @@ def _file_batches(path, columns):
                 continue
             col = batch.column(batch.schema.get_field_index(c))
             if is_text_column(c):
-                if pa.types.is_dictionary(col.type):
-                    col = col.dictionary_decode()
-                out[c] = np.asarray(col.fill_null("").to_numpy(zero_copy_only=False), dtype=object)
+                out[c] = to_numpy(col, object)
             elif c == "sample_id":
-                out[c] = col.to_numpy(zero_copy_only=False)
+                out[c] = to_numpy(col, np.int64)
             else:
-                out[c] = np.asarray(
-                    pc.cast(col, pa.float64()).fill_null(np.nan).to_numpy(zero_copy_only=False),
-                    dtype=float,
-                )
+                out[c] = to_numpy(col, np.float64)
         yield out
+
+
+# --------------------------------------------------------------------------------------------
+# Arrow <-> numpy. pyarrow's own conversions (pa.array of a numpy array or a list, to_numpy,
+# pa.scalar, fill_null with a Python value) import pandas on first use (pyarrow 26: 30 MB and
+# 0.3-0.5 s per process, parent and workers); these build on the buffers instead.
+
+_ARROW_TYPES = {np.dtype(np.float64): pa.float64(), np.dtype(np.int64): pa.int64(),
+                np.dtype(np.int32): pa.int32(), np.dtype(np.bool_): pa.bool_()}
+
+
+def _bitmap(flags) -> pa.Buffer:
+    return pa.py_buffer(np.packbits(np.asarray(flags, dtype=bool), bitorder="little"))
+
+
+def to_arrow(values, names=None, valid=None) -> pa.Array:
+    """A pyarrow array of a numpy array, as ``pa.array(values)`` gives it (NaN stays a NaN
+    value, not a null).
+
+    values : ndarray, shape (N,)
+        float64, int64, int32 or bool; with ``names``, integer codes into ``names``.
+    names : sequence of str, optional
+        The array is then of strings, ``names[values]`` (plain ``string``, not dictionary).
+    valid : ndarray of bool, shape (N,), optional
+        False where the value is null (as ``None`` in a list given to ``pa.array``).
+    """
+    values = np.asarray(values)
+    n = values.size
+    if names is not None:
+        encoded = [str(name).encode("utf-8") for name in names]
+        offsets = np.zeros(len(encoded) + 1, dtype=np.int32)
+        np.cumsum([len(e) for e in encoded], out=offsets[1:])
+        dictionary = pa.Array.from_buffers(pa.string(), len(encoded), [
+            None, pa.py_buffer(offsets), pa.py_buffer(b"".join(encoded))])
+        codes = to_arrow(values.astype(np.int32), valid=valid)
+        return pa.DictionaryArray.from_arrays(codes, dictionary).dictionary_decode()
+    if values.dtype not in _ARROW_TYPES:
+        raise TypeError(f"to_arrow: float64, int64, int32 or bool values, got {values.dtype}")
+    data = (np.packbits(values, bitorder="little") if values.dtype == np.bool_
+            else np.ascontiguousarray(values))
+    if valid is None:
+        return pa.Array.from_buffers(_ARROW_TYPES[values.dtype], n, [None, pa.py_buffer(data)],
+                                     null_count=0)
+    valid = np.asarray(valid, dtype=bool)
+    return pa.Array.from_buffers(_ARROW_TYPES[values.dtype], n,
+                                 [_bitmap(valid), pa.py_buffer(data)],
+                                 null_count=int(n - np.count_nonzero(valid)))
+
+
+def _valid(array) -> np.ndarray:
+    """Per value of a pyarrow array, whether it is not null (its validity bitmap, from its
+    offset)."""
+    bits = np.frombuffer(array.buffers()[0], dtype=np.uint8)
+    return np.unpackbits(bits, bitorder="little")[array.offset:array.offset + len(array)] == 1
+
+
+def _chunk_numbers(array, dtype) -> np.ndarray:
+    if len(array) == 0:
+        return np.empty(0, dtype=dtype)
+    array = pc.cast(array, _ARROW_TYPES[dtype])
+    values = np.frombuffer(array.buffers()[1], dtype=dtype, count=len(array),
+                           offset=array.offset * dtype.itemsize)
+    if array.null_count == 0:
+        return values
+    if dtype != np.float64:
+        raise ValueError(f"to_numpy: {array.null_count} null(s) in a column read as {dtype}")
+    values = values.copy()
+    values[~_valid(array)] = np.nan
+    return values
+
+
+def _chunk_strings(array) -> np.ndarray:
+    if pa.types.is_dictionary(array.type):
+        array = array.dictionary_decode()
+    encoded = pc.dictionary_encode(array)  # each distinct string made a Python str once
+    names = np.array(encoded.dictionary.to_pylist() + [""], dtype=object)
+    codes = encoded.indices
+    index = np.frombuffer(codes.buffers()[1], dtype=np.int32, count=len(codes),
+                          offset=codes.offset * 4) if len(codes) else np.empty(0, np.int32)
+    if codes.null_count:
+        index = np.where(_valid(codes), index, len(names) - 1)
+    return names[index]
+
+
+def to_numpy(column, dtype) -> np.ndarray:
+    """A pyarrow array or chunked array as a numpy array of ``dtype``, shape (N,).
+
+    ``np.float64``: the column cast to float64, nulls as NaN. ``np.int64``: cast to int64,
+    no nulls (ValueError). ``object``: strings (plain or dictionary), nulls as "".
+    """
+    if dtype is not object and np.dtype(dtype) not in (np.float64, np.int64):
+        raise TypeError(f"to_numpy: np.float64, np.int64 or object, got {dtype!r}")
+    chunks = column.chunks if isinstance(column, pa.ChunkedArray) else [column]
+    if dtype is object:
+        parts = [_chunk_strings(c) for c in chunks]
+    else:
+        parts = [_chunk_numbers(c, np.dtype(dtype)) for c in chunks]
+    if len(parts) == 1:
+        return parts[0]
+    return np.concatenate(parts) if parts else np.empty(0, dtype=dtype)
 
 
 # --------------------------------------------------------------------------------------------
@@ -304,7 +400,7 @@ def part_problem(path, rows, sha256=None, decode=False):
         return f"{n} rows, the manifest has {rows}"
     if decode and sha256 is None:
         try:
-            pq.read_table(path)
+            pq.ParquetFile(path).read()  # not read_table: pyarrow.dataset imports pandas
         except Exception as exc:  # noqa: BLE001 - any decoding failure means: fly it again
             return f"unreadable Parquet ({type(exc).__name__})"
     return None

@@ -60,7 +60,7 @@ from dispersion import (
 from dispersion import boundary as range_boundary
 from dispersion import wind as wind_mod
 from dispersion.errors import ConfigError
-from dispersion.rundir import ATTEMPT, INPUTS, PART, check_run_id
+from dispersion.rundir import ATTEMPT, INPUTS, PART, check_run_id, to_arrow, to_numpy
 
 DEFAULT_N = 5000
 #: ``--until-decided`` defaults: at most this many rockets, judged after every chunk of this size
@@ -377,18 +377,16 @@ def chunk_table(inputs: Inputs, run_id: str, first_id: int, params, result,
     """The Parquet table of one chunk: ids, status, inputs by name (and ``wind_member``, the
     label of each rocket's weather member), outputs (SPEC 3.4)."""
     n = result.status.size
-    cols = {"sample_id": pa.array(np.arange(first_id, first_id + n, dtype=np.int64)),
-            "status": pa.array(result.status_names().tolist(), type=pa.string())}
+    cols = {"sample_id": to_arrow(np.arange(first_id, first_id + n, dtype=np.int64)),
+            "status": to_arrow(result.status, flight.STATUS_NAMES)}
     for s in result.landing_status:  # each descent's own status (SPEC 3.4), bodies' too
-        cols[f"landing_{s}_status"] = pa.array(result.status_names(s).tolist(), type=pa.string())
+        cols[f"landing_{s}_status"] = to_arrow(result.landing_status[s], flight.STATUS_NAMES)
     for d in inputs.distributions:
-        cols[d.name] = pa.array(np.asarray(params[d.name], dtype=np.float64))
+        cols[d.name] = to_arrow(np.asarray(params[d.name], dtype=np.float64))
     if member is not None:
-        labels = pa.array([m.label for m in inputs.env.members], type=pa.string())
-        cols["wind_member"] = pa.DictionaryArray.from_arrays(
-            pa.array(member, type=pa.int32()), labels).dictionary_decode()
+        cols["wind_member"] = to_arrow(member, [m.label for m in inputs.env.members])
     for name in flight.output_columns(inputs.vehicle):
-        cols[name] = pa.array(np.asarray(result.columns[name], dtype=np.float64))
+        cols[name] = to_arrow(np.asarray(result.columns[name], dtype=np.float64))
     meta = {"dispersion.run_id": run_id, "dispersion.version": __version__,
             "dispersion.code_sha256": code_digest(),
             "dispersion.units": json.dumps(column_units(inputs))}
@@ -865,12 +863,13 @@ def chunk_outside(inputs: Inputs, poly, samples: Path, chunk: dict) -> tuple[dic
     if "outside" not in chunk or "kept" not in chunk:
         cols = [f"landing_{s}_{q}" for s in inputs.vehicle.landing_scenarios
                 for q in ("east_m", "north_m", "status")]
-        table = pq.read_table(samples / chunk["file"], columns=cols)
+        # not pq.read_table: pyarrow.dataset imports pandas
+        table = pq.ParquetFile(samples / chunk["file"]).read(columns=cols)
         counts, kept = {}, {}
         for s in inputs.vehicle.landing_scenarios:
-            east = table[f"landing_{s}_east_m"].to_numpy(zero_copy_only=False)
-            north = table[f"landing_{s}_north_m"].to_numpy(zero_copy_only=False)
-            status = np.asarray(table[f"landing_{s}_status"].to_pylist())
+            east = to_numpy(table[f"landing_{s}_east_m"], np.float64)
+            north = to_numpy(table[f"landing_{s}_north_m"], np.float64)
+            status = to_numpy(table[f"landing_{s}_status"], object)
             inside = (status == "ok") & range_boundary.contains(poly, east, north)
             kept[s] = int((status == "not_released").sum())
             counts[s] = int(east.size - inside.sum()) - kept[s]
