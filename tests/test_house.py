@@ -15,6 +15,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from dispersion import cli
+
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "dispersion"
 BIN = Path(sys.executable).parent
@@ -230,10 +232,12 @@ def test_the_readmes_example_paths_exist():
 
 
 # What a command imports (issue 22, item 3): each imports only what it uses. matplotlib is for
-# the reports alone; pandas for `fly --out` and weather members; scipy.fft and contourpy for a
-# summary's zones; scipy.special for the draws and the bounds (its import, scipy's array-API
-# layer loading numpy.testing and numpy.f2py, is a third of a second); scipy.stats for lhs and
-# sobol.
+# the reports alone; pandas for `fly --out` and weather members (pyarrow 26 imports it too, on
+# the first pa.array, to_numpy, pa.scalar or fill_null, and pyarrow.dataset on import: the
+# storage layer converts through the buffers, rundir.to_arrow and rundir.to_numpy); scipy.fft
+# and contourpy for a summary's zones; scipy.special for the draws and the bounds (its import,
+# scipy's array-API layer loading numpy.testing and numpy.f2py, is a third of a second);
+# scipy.stats for lhs and sobol.
 
 SUMMARY_ONLY = ("matplotlib", "pandas", "scipy.fft", "contourpy", "scipy.stats")
 
@@ -270,6 +274,63 @@ def test_a_run_without_its_report_loads_no_plotting(tmp_path):
     assert _loaded_after(code, "matplotlib", "scipy.stats") == []
 
 
+def test_a_run_in_workers_without_its_report_loads_no_pandas_in_the_parent(tmp_path):
+    """Two chunks on two workers: the parent draws nothing, but records the chunks and writes
+    the summary."""
+    code = ("from dispersion import cli\n"
+            f"cli.main(['run', '-n', '40', '--chunk-size', '20', '--jobs', '2', '--no-report', "
+            f"'--out', {str(tmp_path)!r}, '--run-id', 'r'])")
+    assert _loaded_after(code, "pandas", "matplotlib") == []
+    assert sorted(p.name for p in (tmp_path / "r" / "samples").glob("*.parquet")) == [
+        "part-00000.parquet", "part-00001.parquet"]
+
+
+WORKER = """from pathlib import Path
+import joblib
+from dispersion import runner
+inputs = runner.load_inputs()
+(Path({out!r}) / "samples").mkdir()
+
+def worker(*args):
+    runner.run_chunks(*args)
+    return [m for m in {heavy!r} if m in sys.modules]
+
+with joblib.parallel_config(backend="loky", n_jobs=2):
+    found = joblib.Parallel(n_jobs=2)(joblib.delayed(worker)(
+        inputs, {out!r}, "r", 5, [(k, 20, 20 * k)], "random") for k in range(2))
+"""
+
+
+def _loaded_in_workers(out, *heavy):
+    """Which of ``heavy`` two loky workers have loaded after each flew and wrote a chunk
+    (``runner.run_chunks``, what a run's worker is sent), from a new interpreter."""
+    code = WORKER.format(out=str(out), heavy=heavy) + "print(' '.join(sorted(set(sum(found, [])))))"
+    done = subprocess.run([sys.executable, "-c", f"import sys\n{code}"], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert sorted(p.name for p in (out / "samples").glob("*.parquet")) == [
+        "part-00000.parquet", "part-00001.parquet"]
+    return done.stdout.split()
+
+
+def test_a_runs_workers_load_no_pandas(tmp_path):
+    assert _loaded_in_workers(tmp_path, "pandas", "matplotlib") == []
+
+
+def test_stats_check_and_the_summary_load_no_pandas(tmp_path):
+    run = tmp_path / "r"
+    assert cli.main(["run", "-n", "30", "--chunk-size", "15", "--seed", "3", "--no-report",
+                     "--out", str(tmp_path), "--run-id", "r"]) == 0
+    assert _loaded_after(f"from dispersion import cli\ncli.main(['stats', {str(run)!r}])",
+                         "pandas", "matplotlib") == []
+    assert _loaded_after(f"from dispersion import stats\nstats.write_summary({str(run)!r})",
+                         "pandas", "matplotlib") == []
+    (run / "summary.json").unlink()  # check then summarises the run itself
+    assert _loaded_after(f"from dispersion import cli\ncli.main(['check', {str(run)!r}])",
+                         "pandas", "matplotlib") == []
+    assert (run / "summary.json").exists() is False
+
+
 def test_the_import_probes_can_fail():
     """The delayed imports do come on first use (a draw, a density fit), and the probe sees
     them."""
@@ -279,3 +340,7 @@ def test_the_import_probes_can_fail():
     assert _loaded_after("import numpy as np\nfrom dispersion.stats import zones\n"
                          "zones.zones_from_points(*np.random.default_rng(0).normal(size=(2, "
                          "400)))", *SUMMARY_ONLY) == ["scipy.fft", "contourpy"]
+    # pyarrow's own conversion imports pandas (the reason for rundir.to_arrow; should this
+    # fail, pyarrow no longer does, and to_arrow / to_numpy could give way to pyarrow's own)
+    assert _loaded_after("import numpy as np, pyarrow as pa\npa.array(np.zeros(3))",
+                         "pandas") == ["pandas"]
