@@ -6,8 +6,9 @@ them with the schedule under test and with the reference (the default schedule a
 every step, stepping in time to the ground, the attitude step never relaxed:
 ``tests/test_flight.py``'s reference), and prints per rocket: steps, height cells and wall
 time of the schedule under test, the largest and the 99th-percentile landing miss per
-scenario (and per separated body) [m], the largest relative apogee error and the largest
-landing-time error [s]. The issue 22 target is landings within 1 m and the apogee within 1e-4.
+scenario (and per separated body) [m], the largest relative apogee error, the largest
+landing-time error [s] and, with the attitude model, the largest error of the maximum angle of
+attack [deg]. The issue 22 target is landings within 1 m and the apogee within 1e-4.
 
 Usage::
 
@@ -55,6 +56,11 @@ def compare(inputs, schedule, n, seed):
            "ok": int(ok.sum()),
            "apogee": float(np.max(np.abs(c["apogee_altitude_m"][ok]
                                         / r["apogee_altitude_m"][ok] - 1)))}
+    if inputs.vehicle.attitude == "dynamic":  # sampled, not located: see Flight._maxima
+        err = c["max_angle_of_attack_deg"][ok] - r["max_angle_of_attack_deg"][ok]
+        row["aoa"] = (float(np.max(np.abs(err))),
+                      float(np.max(np.abs(err) / r["max_angle_of_attack_deg"][ok])),
+                      float(np.max(r["max_angle_of_attack_deg"][ok])))
     names = flight.SCENARIOS + tuple(b.name for b in inputs.vehicle.bodies)
     for s in names:
         if s in flight.SCENARIOS and s not in inputs.vehicle.scenarios:
@@ -95,8 +101,11 @@ def main(argv=None):
         row = compare(inputs, schedule, args.n, args.seed)
         print(f"{case:13s} steps {row['steps']:6.1f}  cells {row['cells']:5.1f}  "
               f"{row['ms']:.2f} ms/rocket  ok {row['ok']}  apogee max {row['apogee']:.1e}")
+        if "aoa" in row:
+            print(f"    max angle of attack: error max {row['aoa'][0]:.2f} deg, "
+                  f"{100 * row['aoa'][1]:.0f} % of the reference (largest {row['aoa'][2]:.2f} deg)")
         for s, v in row.items():
-            if isinstance(v, tuple):
+            if s != "aoa" and isinstance(v, tuple):
                 print(f"    {s:10s} landing miss max {v[0]:6.2f} m  p99 {v[1]:6.2f} m  "
                       f"time max {v[2]:.3f} s")
 

@@ -15,7 +15,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from dispersion import aero, atmosphere, config, flight, geo, gravity
+from dispersion import aero, atmosphere, config, flight, geo, gravity, runner
 from dispersion import wind as wind_mod
 from dispersion.flight import SCENARIOS, Environment, Vehicle, fly
 from dispersion.flight import engine as flight_engine
@@ -542,9 +542,30 @@ def test_the_fast_engine_lands_where_the_fine_step_reference_does(rocket, site, 
                     c["main_deploy_north_m"] - r["main_deploy_north_m"])
     assert np.all(miss < 1.0)
     if vehicle.attitude == "dynamic":
-        # (max_angle_of_attack_deg is not compared: for Calisto it is reached near apogee, at a
-        # few m/s of air speed, and moves by degrees with any step size, the strict one too)
         assert np.all(np.abs(c["min_stability_cal"] - r["min_stability_cal"]) < 0.01)
+        # the largest angle where q >= 10 % of its largest: mostly where q first reaches
+        # that, early in the burn (interpolated in q there, see Flight._max_angle_of_attack)
+        aoa = np.abs(c["max_angle_of_attack_deg"] - r["max_angle_of_attack_deg"])
+        assert np.all(aoa < 0.2), aoa
+
+
+def test_the_largest_angle_of_attack_is_converged_in_the_step():
+    """``max_angle_of_attack_deg`` counts where q is at least 10 % of its largest; for most of
+    Calisto's own draws (its file's spreads, thrust misalignment included) the largest is where
+    q first reaches that, early in the burn, the angle still falling from the rail exit's. At
+    the 0.1 s powered step, the first sample past that threshold came out up to 0.68 deg (a
+    third) low against a quarter of the step; interpolated in q at the threshold it is within
+    0.2 deg (observed 0.08 deg over 100 rockets, 0.16 deg for the thesis rocket's)."""
+    inputs = runner.load_inputs(ROOT / "configs" / "calisto.toml",
+                                ROOT / "sites" / "spaceport-america.toml")
+    params, turbulence = runner.draw_chunk(inputs, 20261220, 0, 12, "random")
+    reference = dataclasses.replace(flight.DEFAULT_SCHEDULE, terminal=False,
+                                    settled_pitch=flight.DEFAULT_SCHEDULE.pitch).scaled(0.25)
+    c, r = (fly(inputs.vehicle, inputs.env, params, turbulence=turbulence, n=12,
+                schedule=s).columns["max_angle_of_attack_deg"]
+            for s in (flight.DEFAULT_SCHEDULE, reference))
+    assert np.all(r > 0.5)
+    assert np.all(np.abs(c - r) < 0.2), (c, r)
 
 
 def test_the_relaxed_pitch_step_is_inside_rk4s_stability_region():

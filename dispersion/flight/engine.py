@@ -187,6 +187,8 @@ class Flight:
         self.terminal = None  # built at the first descent, up to the highest apogee
         self._stash: list[Rows] = []
         self._aoa: list = []  # angle-of-attack candidates (see _aoa_candidates)
+        # each rocket's last sample of (q, angle of attack), see _aoa_candidates
+        self._aoa_last = np.full((2, n), np.nan)
         self.rolling = self.attitude and vehicle.roll is not None
         # Separated bodies (issue 20): scenario s >= len(SCENARIOS) is body s - len(SCENARIOS).
         # A body leaves on the ascent, or after apogee on the rocket's first scenario's descent
@@ -482,29 +484,42 @@ class Flight:
 
     def _aoa_candidates(self, rocket, q, alpha):
         """Keeps the (rocket, q, angle of attack) of steps that may count towards
-        ``max_angle_of_attack_deg``: those with q at least AOA_Q_FRACTION of the rocket's
-        largest q so far (the final largest can only be larger, so nothing else can count);
-        :meth:`_max_angle_of_attack` applies the final threshold. Pruned as q grows, so few
-        are held at any time."""
+        ``max_angle_of_attack_deg``, with the rocket's sample before (q, angle): those with q
+        at least AOA_Q_FRACTION of the rocket's largest q so far (the final largest can only be
+        larger, so nothing else can count); :meth:`_max_angle_of_attack` applies the final
+        threshold. Pruned as q grows, so few are held at any time."""
+        before = self._aoa_last[:, rocket]
+        self._aoa_last[0, rocket], self._aoa_last[1, rocket] = q, alpha
         keep = q >= AOA_Q_FRACTION * self.out["max_q_pa"][rocket]
         if keep.any():
-            self._aoa.append((rocket[keep], q[keep].astype(np.float32),
-                              alpha[keep].astype(np.float32)))
+            self._aoa.append((rocket[keep], q[keep], alpha[keep], before[0, keep],
+                              before[1, keep]))
         if len(self._aoa) >= 64:
             self._aoa = [self._prune_aoa()]
 
     def _prune_aoa(self):
-        r, q, alpha = (np.concatenate([c[i] for c in self._aoa]) for i in range(3))
+        r, q, alpha, q0, alpha0 = (np.concatenate([c[i] for c in self._aoa]) for i in range(5))
         keep = q >= AOA_Q_FRACTION * self.out["max_q_pa"][r]
-        return r[keep], q[keep], alpha[keep]
+        return r[keep], q[keep], alpha[keep], q0[keep], alpha0[keep]
 
     def _max_angle_of_attack(self):
         """The largest angle of attack of each rocket where q >= AOA_Q_FRACTION max q [deg]
-        (0 for a rocket that never left the rail)."""
+        (0 for a rocket that never left the rail).
+
+        The largest is often where q first reaches that fraction, early in the burn, the
+        angle still falling from the rail exit's: there the angle is interpolated linearly in
+        q between the samples either side of the threshold, not taken at the first sample past
+        it (which a longer step puts later, at a smaller angle: Calisto's largest angle came
+        out up to a third low at the 0.1 s powered step against a quarter of it)."""
         col = self.out["max_angle_of_attack_deg"]
         if self._aoa:
-            r, _, alpha = self._prune_aoa()
-            np.maximum.at(col, r, alpha.astype(float))
+            r, q, alpha, q0, alpha0 = self._prune_aoa()
+            np.maximum.at(col, r, alpha)
+            low = AOA_Q_FRACTION * self.out["max_q_pa"][r]
+            up = q0 < low  # (NaN: no sample before, False) crossed within the step
+            if up.any():
+                f = (low[up] - q0[up]) / (q[up] - q0[up])
+                np.maximum.at(col, r[up], alpha0[up] + f * (alpha[up] - alpha0[up]))
         self._aoa = []
 
     def _track(self, rows, ex, final=False):

@@ -566,7 +566,7 @@ class AttitudeForces(PointMassForces):
 
         Explicit RK4 resolves an oscillation of frequency w to ~(h w)^4 / 120 per step in
         phase and is stable to h w ~ 2.8; the pitch frequency grows with dynamic pressure (10-20
-        rad/s for Calisto near burnout), so a fixed coast step of 0.2 s would be unstable.
+        rad/s for Calisto near burnout), so a fixed coast step of 0.4 s would be unstable.
         """
         with np.errstate(divide="ignore"):
             return np.where(extras["rate"] > 0, factor / extras["rate"], np.inf)
