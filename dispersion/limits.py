@@ -413,10 +413,11 @@ def build_result(inputs, plan: Plan, run_id: str, directions, speeds, cells: lis
 
 def _column(values: list, dtype) -> pa.Array:
     """A column of the table from Python values, None as null."""
-    if dtype is str:
-        names = list(dict.fromkeys(values))
-        return rundir.to_arrow(np.array([names.index(v) for v in values], dtype=np.int32), names)
     valid = np.array([v is not None for v in values], dtype=bool)
+    if dtype is str:
+        names = list(dict.fromkeys(v for v in values if v is not None))
+        codes = np.array([0 if v is None else names.index(v) for v in values], dtype=np.int32)
+        return rundir.to_arrow(codes, names, valid=None if valid.all() else valid)
     data = np.array([0 if v is None else v for v in values], dtype=dtype)
     return rundir.to_arrow(data, valid=None if valid.all() else valid)
 

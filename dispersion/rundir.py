@@ -106,7 +106,7 @@ def iter_batches(run_dir, columns):
     for path in sample_files(run_dir):
         try:
             yield from _file_batches(path, columns)
-        except (pa.ArrowException, OSError) as exc:
+        except (pa.ArrowException, OSError, ValueError) as exc:  # (ValueError: a null id)
             reason = " ".join(str(exc).split())[:200]
             raise DamagedRun(damage_advice(run_dir, [(path, f"unreadable Parquet "
                                                             f"({type(exc).__name__}: {reason})")])

@@ -30,7 +30,8 @@ def test_to_arrow_is_what_pa_array_gives(dtype):
     values = np.random.default_rng(0).normal(size=37) * 100
     if dtype is np.float64:
         values[[0, 5, 36]] = [np.nan, np.inf, -np.inf]
-    values = values.astype(dtype)
+    # (a bool array of both values, so a wrong bit order or packing shows)
+    values = values > 0 if dtype is np.bool_ else values.astype(dtype)
     got = to_arrow(values)
     _same(got, pa.array(values))
     assert got.null_count == 0
@@ -191,3 +192,19 @@ def test_a_parts_columns_round_trip(tmp_path):
     assert batch["status"].tolist() == [NAMES[c] for c in status]
     _same_floats(batch["x"], x)
     assert np.isnan(batch["absent"]).all()
+
+
+def test_a_part_with_a_null_sample_id_is_a_damaged_run(tmp_path):
+    """Our parts never hold a null id; a file that does is refused as damaged, naming it, not
+    with a traceback."""
+    (tmp_path / rundir.SAMPLES).mkdir()
+    path = tmp_path / rundir.SAMPLES / "part-00000.parquet"
+    pq.write_table(pa.table({"sample_id": pa.array([0, None, 2], type=pa.int64()),
+                             "apogee_altitude_m": to_arrow(np.array([1.0, 2.0, 3.0]))}), path)
+    with pytest.raises(rundir.DamagedRun, match="part-00000.parquet"):
+        list(rundir.iter_batches(tmp_path, ["sample_id", "apogee_altitude_m"]))
+
+
+def test_a_limits_text_column_keeps_none_as_null():
+    col = limits._column(["main", None, "drogue", "main"], str)
+    assert col.to_pylist() == ["main", None, "drogue", "main"]
