@@ -490,7 +490,8 @@ class Flight:
         threshold. Pruned as q grows, so few are held at any time."""
         before = self._aoa_last[:, rocket]
         self._aoa_last[0, rocket], self._aoa_last[1, rocket] = q, alpha
-        keep = q >= AOA_Q_FRACTION * self.out["max_q_pa"][rocket]
+        low = AOA_Q_FRACTION * self.out["max_q_pa"][rocket]
+        keep = (q >= low) | (before[0] >= low)  # (a step across the threshold, either way)
         if keep.any():
             self._aoa.append((rocket[keep], q[keep], alpha[keep], before[0, keep],
                               before[1, keep]))
@@ -499,7 +500,8 @@ class Flight:
 
     def _prune_aoa(self):
         r, q, alpha, q0, alpha0 = (np.concatenate([c[i] for c in self._aoa]) for i in range(5))
-        keep = q >= AOA_Q_FRACTION * self.out["max_q_pa"][r]
+        low = AOA_Q_FRACTION * self.out["max_q_pa"][r]
+        keep = (q >= low) | (q0 >= low)
         return r[keep], q[keep], alpha[keep], q0[keep], alpha0[keep]
 
     def _max_angle_of_attack(self):
@@ -507,19 +509,23 @@ class Flight:
         (0 for a rocket that never left the rail).
 
         The largest is often where q first reaches that fraction, early in the burn, the
-        angle still falling from the rail exit's: there the angle is interpolated linearly in
-        q between the samples either side of the threshold, not taken at the first sample past
-        it (which a longer step puts later, at a smaller angle: Calisto's largest angle came
-        out up to a third low at the 0.1 s powered step against a quarter of it)."""
+        angle still falling from the rail exit's (or where q falls below it again, towards
+        apogee): there the angle is interpolated linearly in q between the samples either side
+        of the threshold, not taken at the first sample past it (which a longer step puts
+        later, at a smaller angle: Calisto's largest angle came out up to a third low at the
+        0.1 s powered step against a quarter of it)."""
         col = self.out["max_angle_of_attack_deg"]
         if self._aoa:
             r, q, alpha, q0, alpha0 = self._prune_aoa()
-            np.maximum.at(col, r, alpha)
             low = AOA_Q_FRACTION * self.out["max_q_pa"][r]
-            up = q0 < low  # (NaN: no sample before, False) crossed within the step
-            if up.any():
-                f = (low[up] - q0[up]) / (q[up] - q0[up])
-                np.maximum.at(col, r[up], alpha0[up] + f * (alpha[up] - alpha0[up]))
+            inside = q >= low
+            np.maximum.at(col, r[inside], alpha[inside])
+            across = inside != (q0 >= low)  # (NaN, no sample before: not across)
+            across &= np.isfinite(q0)
+            if across.any():
+                f = (low[across] - q0[across]) / (q[across] - q0[across])
+                np.maximum.at(col, r[across],
+                              alpha0[across] + f * (alpha[across] - alpha0[across]))
         self._aoa = []
 
     def _track(self, rows, ex, final=False):
