@@ -238,12 +238,9 @@ def fly_cell(inputs: runner.Inputs, plan: Plan, direction_deg: float, speed_mps:
                 east = np.asarray(res.columns[f"landing_{s}_east_m"], dtype=float)
                 north = np.asarray(res.columns[f"landing_{s}_north_m"], dtype=float)
                 status = res.status_names(s)
-                inside = (status == "ok") & range_boundary.contains(poly, east, north)
-                # a body its rocket never released landed with it, counted in the rocket's
-                # scenarios: left out of the body's count and n (stats.bounds.unassessed)
-                never = int((status == "not_released").sum())
+                out, never = runner.landings_outside(poly, east, north, status)
+                outside[s] += out
                 kept[s] += never
-                outside[s] += int(rows - inside.sum()) - never
                 keep = (status == "ok") & ascent_ok & np.isfinite(east) & np.isfinite(north)
                 points[s].append(np.column_stack([east[keep], north[keep]]))
             n += rows

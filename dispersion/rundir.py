@@ -199,15 +199,12 @@ def to_arrow(values, names=None, valid=None) -> pa.Array:
         return pa.DictionaryArray.from_arrays(codes, dictionary).dictionary_decode()
     if values.dtype not in _ARROW_TYPES:
         raise TypeError(f"to_arrow: float64, int64, int32 or bool values, got {values.dtype}")
-    data = (np.packbits(values, bitorder="little") if values.dtype == np.bool_
-            else np.ascontiguousarray(values))
-    if valid is None:
-        return pa.Array.from_buffers(_ARROW_TYPES[values.dtype], n, [None, pa.py_buffer(data)],
-                                     null_count=0)
-    valid = np.asarray(valid, dtype=bool)
+    data = (_bitmap(values) if values.dtype == np.bool_
+            else pa.py_buffer(np.ascontiguousarray(values)))
+    nulls = 0 if valid is None else int(n - np.count_nonzero(valid))
     return pa.Array.from_buffers(_ARROW_TYPES[values.dtype], n,
-                                 [_bitmap(valid), pa.py_buffer(data)],
-                                 null_count=int(n - np.count_nonzero(valid)))
+                                 [None if valid is None else _bitmap(valid), data],
+                                 null_count=nulls)
 
 
 def _valid(array) -> np.ndarray:

@@ -854,12 +854,21 @@ def stopping_rule(inputs: Inputs, n: int, max_outside: float) -> dict:
             "method": sequential.METHOD, "decision": None, "rockets": 0, "stopped": None}
 
 
+def landings_outside(poly, east, north, status) -> tuple[int, int]:
+    """Of one scenario's landings (east, north [m], status names): how many count as outside
+    the boundary ``poly`` in the verdict (landed outside it, or no ok landing, as
+    ``stats.verdict`` counts them), and how many are a body its rocket never released, which
+    the body's bound leaves out (they landed with the rocket, counted in its scenarios:
+    ``stats.bounds.unassessed``)."""
+    inside = (status == "ok") & range_boundary.contains(poly, east, north)
+    kept = int((status == "not_released").sum())
+    return int(np.size(status) - inside.sum()) - kept, kept
+
+
 def chunk_outside(inputs: Inputs, poly, samples: Path, chunk: dict) -> tuple[dict, dict]:
-    """Per scenario, the chunk's rockets that count as outside in the verdict: landed outside
-    the boundary ``poly`` (:func:`boundary.polygon`), or no ok landing (as ``stats.verdict``
-    counts them); and per scenario the rockets that never released that body, which the
-    body's bound leaves out (they landed with the rocket, counted in its scenarios:
-    ``stats.bounds.unassessed``). Cached in the chunk."""
+    """Per scenario, the chunk's rockets that count as outside in the verdict, and those that
+    never released that body (:func:`landings_outside`; ``poly`` from
+    :func:`boundary.polygon`). Cached in the chunk."""
     if "outside" not in chunk or "kept" not in chunk:
         cols = [f"landing_{s}_{q}" for s in inputs.vehicle.landing_scenarios
                 for q in ("east_m", "north_m", "status")]
@@ -867,12 +876,10 @@ def chunk_outside(inputs: Inputs, poly, samples: Path, chunk: dict) -> tuple[dic
         table = pq.ParquetFile(samples / chunk["file"]).read(columns=cols)
         counts, kept = {}, {}
         for s in inputs.vehicle.landing_scenarios:
-            east = to_numpy(table[f"landing_{s}_east_m"], np.float64)
-            north = to_numpy(table[f"landing_{s}_north_m"], np.float64)
-            status = to_numpy(table[f"landing_{s}_status"], object)
-            inside = (status == "ok") & range_boundary.contains(poly, east, north)
-            kept[s] = int((status == "not_released").sum())
-            counts[s] = int(east.size - inside.sum()) - kept[s]
+            counts[s], kept[s] = landings_outside(
+                poly, to_numpy(table[f"landing_{s}_east_m"], np.float64),
+                to_numpy(table[f"landing_{s}_north_m"], np.float64),
+                to_numpy(table[f"landing_{s}_status"], object))
         chunk["outside"], chunk["kept"] = counts, kept
     return chunk["outside"], chunk["kept"]
 
